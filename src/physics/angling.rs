@@ -1,0 +1,363 @@
+//! Angling mechanism (SPEC 2, paper Eqs. 3-6): the DFC-E100 aligning shoulder, the 13A
+//! stop and the 13A coupler-tail friction pair.
+//!
+//! theta is the horizontal angle of the rod relative to the carbody; every torque T here
+//! has the sign of theta, and the torque ON THE ROD at that side is tau = -T - R_f f.
+
+/// Which law the aligning shoulder follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ShoulderModel {
+    /// min(k_c L (|theta| - alpha), F+ L) beyond alpha, plus the structural stop beyond beta.
+    #[default]
+    Continuous,
+    /// Eq. 3 as printed: F+ L for alpha <= |theta| <= beta (a jump at alpha and at beta).
+    AsPrinted,
+}
+
+/// Which law the coupler-tail friction pair follows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FrictionModel {
+    /// Position-based stick-slip with a committed state (s, theta_ref).
+    #[default]
+    StickSlip,
+    /// Eq. 5 as printed: mu F+ sat(v_r / v_t), no state (a viscous damper below v_t).
+    AsPrinted,
+}
+
+/// The device that limits the coupler's angle on one side.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnglingMechanism {
+    /// Rigid side (or a free pin): no torque.
+    Free,
+    /// DFC-E100: shoulder converting gear force into aligning torque, free angle alpha,
+    /// structural maximum beta.
+    AligningShoulder {
+        free_angle_rad: f64,
+        max_angle_rad: f64,
+        arm_m: f64,
+        stiffness_n_per_rad: f64,
+        model: ShoulderModel,
+    },
+    /// 13A: a stiff stop beyond the free angle, in buff and draft.
+    Stop {
+        free_angle_rad: f64,
+        arm_m: f64,
+        stiffness_n_per_rad: f64,
+    },
+}
+
+/// Torque T (sign of theta) and its derivatives dT/dtheta, dT/dF at (theta, F).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AligningTorque {
+    pub torque_nm: f64,
+    pub d_theta: f64,
+    pub d_force: f64,
+}
+
+impl AnglingMechanism {
+    /// T(theta, F) with F the gear force (buff > 0).
+    #[inline]
+    pub fn torque(&self, theta: f64, force_n: f64) -> AligningTorque {
+        let sign = theta.signum();
+        let a = theta.abs();
+        let buff = force_n.max(0.0);
+        let d_buff = if force_n > 0.0 { 1.0 } else { 0.0 };
+        match *self {
+            AnglingMechanism::Free => AligningTorque::default(),
+            AnglingMechanism::Stop {
+                free_angle_rad,
+                arm_m,
+                stiffness_n_per_rad,
+            } => {
+                if a > free_angle_rad {
+                    AligningTorque {
+                        torque_nm: sign * stiffness_n_per_rad * arm_m * (a - free_angle_rad),
+                        d_theta: stiffness_n_per_rad * arm_m,
+                        d_force: 0.0,
+                    }
+                } else {
+                    AligningTorque::default()
+                }
+            }
+            AnglingMechanism::AligningShoulder {
+                free_angle_rad: alpha,
+                max_angle_rad: beta,
+                arm_m: l,
+                stiffness_n_per_rad: k_c,
+                model,
+            } => {
+                let mut t = AligningTorque::default();
+                match model {
+                    ShoulderModel::Continuous => {
+                        if a > alpha {
+                            let elastic = k_c * l * (a - alpha);
+                            if elastic < buff * l {
+                                t.torque_nm += sign * elastic;
+                                t.d_theta += k_c * l;
+                            } else {
+                                t.torque_nm += sign * buff * l;
+                                t.d_force += sign * d_buff * l;
+                            }
+                        }
+                        if a > beta {
+                            t.torque_nm += sign * k_c * l * (a - beta);
+                            t.d_theta += k_c * l;
+                        }
+                    }
+                    ShoulderModel::AsPrinted => {
+                        if a > beta {
+                            t.torque_nm = sign * k_c * l * (a - beta);
+                            t.d_theta = k_c * l;
+                        } else if a >= alpha {
+                            t.torque_nm = sign * buff * l;
+                            t.d_force = sign * d_buff * l;
+                        }
+                    }
+                }
+                t
+            }
+        }
+    }
+}
+
+/// The 13A coupler-tail friction pair (buff only).
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrictionPair {
+    /// mu
+    pub coefficient: f64,
+    /// R_f [m]
+    pub radius_m: f64,
+    /// z0 [m]: contact displacement over which the stick-slip state goes from 0 to full.
+    pub stick_displacement_m: f64,
+    /// v_t [m/s] of the printed law.
+    pub kinetic_velocity_mps: f64,
+    pub model: FrictionModel,
+}
+
+/// The committed state of one friction pair (StickSlip): s in [-1, 1] and the angle at
+/// which it was committed.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrictionState {
+    pub s: f64,
+    pub theta_ref_rad: f64,
+}
+
+/// The friction force for the inputs now set, with what the step must commit.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FrictionResponse {
+    /// f [N], sign of the relative rotation it resists.
+    pub force_n: f64,
+    /// s* (StickSlip) for the commit; 0 for AsPrinted.
+    pub s_star: f64,
+    /// Power dissipated [W] >= 0.
+    pub dissipated_power_w: f64,
+    /// df/dtheta, df/dtheta_rate, df/dF.
+    pub d_theta: f64,
+    pub d_theta_rate: f64,
+    pub d_force: f64,
+}
+
+impl FrictionPair {
+    /// f for the gear force F, angle theta and its rate, from the committed state.
+    #[inline]
+    pub fn response(
+        &self,
+        state: &FrictionState,
+        theta: f64,
+        theta_rate: f64,
+        force_n: f64,
+    ) -> FrictionResponse {
+        if force_n <= 0.0 {
+            return FrictionResponse::default();
+        }
+        let normal = self.coefficient * force_n;
+        let v_r = self.radius_m * theta_rate;
+        match self.model {
+            FrictionModel::StickSlip => {
+                let gain = self.radius_m / self.stick_displacement_m;
+                let raw = state.s + gain * (theta - state.theta_ref_rad);
+                let s_star = raw.clamp(-1.0, 1.0);
+                let sticking = raw.abs() < 1.0;
+                let force_n = normal * s_star;
+                // Slipping means at the limit and moving in the slip direction.
+                let slipping_power = force_n * v_r;
+                FrictionResponse {
+                    force_n,
+                    s_star,
+                    dissipated_power_w: if !sticking && slipping_power > 0.0 {
+                        slipping_power
+                    } else {
+                        0.0
+                    },
+                    d_theta: if sticking { normal * gain } else { 0.0 },
+                    d_theta_rate: 0.0,
+                    d_force: self.coefficient * s_star,
+                }
+            }
+            FrictionModel::AsPrinted => {
+                let band = (v_r / self.kinetic_velocity_mps).clamp(-1.0, 1.0);
+                let in_band = if v_r.abs() < self.kinetic_velocity_mps {
+                    1.0
+                } else {
+                    0.0
+                };
+                let force_n = normal * band;
+                FrictionResponse {
+                    force_n,
+                    s_star: 0.0,
+                    dissipated_power_w: force_n * v_r,
+                    d_theta: 0.0,
+                    d_theta_rate: normal * in_band * self.radius_m / self.kinetic_velocity_mps,
+                    d_force: self.coefficient * band,
+                }
+            }
+        }
+    }
+
+    /// The state committed at the end of a step (StickSlip); AsPrinted keeps none.
+    pub fn commit(&self, response: &FrictionResponse, theta: f64) -> FrictionState {
+        FrictionState {
+            s: response.s_star,
+            theta_ref_rad: theta,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shoulder(model: ShoulderModel) -> AnglingMechanism {
+        AnglingMechanism::AligningShoulder {
+            free_angle_rad: 3.5f64.to_radians(),
+            max_angle_rad: 19f64.to_radians(),
+            arm_m: 0.135,
+            stiffness_n_per_rad: 1e8,
+            model,
+        }
+    }
+
+    fn pair() -> FrictionPair {
+        FrictionPair {
+            coefficient: 0.32,
+            radius_m: 0.13,
+            stick_displacement_m: 1e-4,
+            kinetic_velocity_mps: 0.02,
+            model: FrictionModel::StickSlip,
+        }
+    }
+
+    #[test]
+    fn continuous_shoulder_is_continuous_and_odd() {
+        let m = shoulder(ShoulderModel::Continuous);
+        let f = 800e3;
+        let dth = 1e-7;
+        let mut prev = m.torque(-0.5, f).torque_nm;
+        let mut th = -0.5 + dth;
+        while th < 0.5 {
+            let t = m.torque(th, f);
+            assert!(
+                (t.torque_nm - prev).abs() <= 2e8 * 0.135 * dth * 1.01 + 1e-9,
+                "jump at {th}"
+            );
+            assert!((t.torque_nm + m.torque(-th, f).torque_nm).abs() < 1e-6);
+            prev = t.torque_nm;
+            th += dth;
+        }
+        // Saturates at F L between the elastic ramp and beta.
+        assert!((m.torque(10f64.to_radians(), f).torque_nm - f * 0.135).abs() < 1e-6);
+        // No buff, no shoulder torque until beta.
+        assert_eq!(m.torque(10f64.to_radians(), -f).torque_nm, 0.0);
+        let beyond = m.torque(20f64.to_radians(), -f).torque_nm;
+        assert!((beyond - 1e8 * 0.135 * 1f64.to_radians()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn printed_shoulder_jumps_at_alpha_and_beta() {
+        let m = shoulder(ShoulderModel::AsPrinted);
+        let f = 500e3;
+        let alpha = 3.5f64.to_radians();
+        assert_eq!(m.torque(alpha - 1e-9, f).torque_nm, 0.0);
+        assert_eq!(m.torque(alpha, f).torque_nm, f * 0.135);
+        assert_eq!(m.torque(-alpha - 1e-3, f).torque_nm, -f * 0.135);
+        let beta = 19f64.to_radians();
+        assert!((m.torque(beta + 1e-3, f).torque_nm - 1e8 * 0.135 * 1e-3).abs() < 1e-6);
+    }
+
+    #[test]
+    fn stop_engages_beyond_the_free_angle_in_buff_and_draft() {
+        let m = AnglingMechanism::Stop {
+            free_angle_rad: 9f64.to_radians(),
+            arm_m: 0.135,
+            stiffness_n_per_rad: 1e8,
+        };
+        assert_eq!(m.torque(8.9f64.to_radians(), 1e6).torque_nm, 0.0);
+        let t = m.torque(-10f64.to_radians(), -1e6).torque_nm;
+        assert!((t + 1e8 * 0.135 * 1f64.to_radians()).abs() < 1e-6);
+    }
+
+    #[test]
+    fn stick_slip_holds_then_slips_then_releases_in_draft() {
+        let p = pair();
+        let force = 600e3;
+        let limit_moment = 0.32 * force * 0.13;
+        // A slowly applied moment M: quasi-static equilibrium f R_f = M; the rotation needed
+        // is found by stepping theta until the friction carries M.
+        let mut state = FrictionState::default();
+        let dtheta = 1e-8;
+        let mut theta = 0.0;
+        for k in 1..=100 {
+            let moment = limit_moment * 0.99 * k as f64 / 100.0;
+            loop {
+                let r = p.response(&state, theta, 0.0, force);
+                if r.force_n * p.radius_m >= moment || r.s_star >= 1.0 {
+                    state = p.commit(&r, theta);
+                    break;
+                }
+                theta += dtheta;
+            }
+        }
+        assert!(state.s < 1.0);
+        assert!(theta < 1e-4 / 0.13, "rotation {theta} exceeds z0/R_f");
+        // Beyond mu F R_f it slips: more rotation, force stays mu F.
+        let r = p.response(&state, theta + 0.01, 0.05, force);
+        assert!((r.force_n - 0.32 * force).abs() < 1e-9);
+        assert!(r.dissipated_power_w > 0.0);
+        // Draft releases the pair to zero and the commit keeps it released.
+        let r = p.response(&state, theta, 0.0, -100e3);
+        assert_eq!(r.force_n, 0.0);
+        assert_eq!(p.commit(&r, theta).s, 0.0);
+    }
+
+    #[test]
+    fn one_large_step_equals_many_small_steps_with_held_inputs() {
+        let p = pair();
+        let (theta, force) = (2e-4, 400e3);
+        let start = FrictionState {
+            s: 0.3,
+            theta_ref_rad: 1e-4,
+        };
+        let large = p.commit(&p.response(&start, theta, 0.01, force), theta);
+        let mut small = start;
+        for _ in 0..1000 {
+            small = p.commit(&p.response(&small, theta, 0.01, force), theta);
+        }
+        assert_eq!(large, small);
+    }
+
+    #[test]
+    fn printed_friction_is_viscous_below_the_kinetic_velocity() {
+        let p = FrictionPair {
+            model: FrictionModel::AsPrinted,
+            ..pair()
+        };
+        let r = p.response(&FrictionState::default(), 0.0, 0.01 / 0.13, 100e3);
+        assert!((r.force_n - 0.32 * 100e3 * 0.5).abs() < 1e-9);
+        assert_eq!(
+            p.response(&FrictionState::default(), 0.3, 0.0, 100e3)
+                .force_n,
+            0.0
+        );
+        assert!(r.dissipated_power_w > 0.0);
+    }
+}

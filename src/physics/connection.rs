@@ -1,0 +1,365 @@
+//! One coupler connection between two carbodies (SPEC 3): its parameters, its state (the
+//! friction states and the dissipated energy), the loads for given body states, and the step
+//! that advances the state over a communication step.
+
+use super::angling::{FrictionResponse, FrictionState};
+use super::draft_gear::{GearResponse, SeriesGear};
+use super::kinematics::{rod_3d, rod_planar, BodyState, PlanarBody, Rod};
+use super::presets::Preset;
+use nalgebra::Vector3;
+use std::fmt;
+
+/// Side a is the front carbody (coupler at its rear), side b the rear one.
+pub const SIDE_A: usize = 0;
+pub const SIDE_B: usize = 1;
+
+/// One side's coupler system and where its pivot sits on its carbody.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Side {
+    pub system: Preset,
+    /// Pivot in the body frame [m] (a: (-C/2, 0, 0), b: (+C/2, 0, 0) by default).
+    pub pivot_m: Vector3<f64>,
+}
+
+/// Default couplerbase C [m] (paper Table 1).
+pub const COUPLER_BASE_M: f64 = 15.652;
+/// Default L0 = 2 G [m]: rod length at the slack centre.
+pub const DEFAULT_LENGTH_M: f64 = 1.66;
+/// Default total free play [m].
+pub const DEFAULT_GAP_M: f64 = 0.010;
+/// Stiffness behind the slack when both sides are Rigid [N/m] (no gear to give any).
+pub const RIGID_BAR_STIFFNESS_N_PER_M: f64 = 1e8;
+/// Rod lengths outside [0.5, 1.5] L0 are impossible geometry.
+pub const ROD_LENGTH_RANGE: (f64, f64) = (0.5, 1.5);
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConnectionParams {
+    /// L0 [m].
+    pub length_m: f64,
+    /// Total free play [m].
+    pub gap_m: f64,
+    pub sides: [Side; 2],
+}
+
+impl ConnectionParams {
+    /// Both sides with the same built-in system at the default pivots.
+    pub fn symmetric(system: &Preset) -> ConnectionParams {
+        ConnectionParams::new(system.clone(), system.clone())
+    }
+
+    pub fn new(a: Preset, b: Preset) -> ConnectionParams {
+        ConnectionParams {
+            length_m: DEFAULT_LENGTH_M,
+            gap_m: DEFAULT_GAP_M,
+            sides: [
+                Side {
+                    system: a,
+                    pivot_m: Vector3::new(-COUPLER_BASE_M / 2.0, 0.0, 0.0),
+                },
+                Side {
+                    system: b,
+                    pivot_m: Vector3::new(COUPLER_BASE_M / 2.0, 0.0, 0.0),
+                },
+            ],
+        }
+    }
+}
+
+/// Parameters that cannot make a connection.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParamError(pub String);
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// Body states that put the coupler where it cannot be.
+#[derive(Clone, Debug, PartialEq)]
+pub enum GeometryError {
+    RodLength { length_m: f64, nominal_m: f64 },
+    Angle { side: usize, angle_rad: f64 },
+    NotFinite,
+}
+
+impl fmt::Display for GeometryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GeometryError::RodLength { length_m, nominal_m } => write!(
+                f,
+                "impossible geometry: pivot distance {length_m:.6} m is outside [{:.3}, {:.3}] m ({}..{} x coupler.length {nominal_m} m); check the body positions and pivots",
+                ROD_LENGTH_RANGE.0 * nominal_m, ROD_LENGTH_RANGE.1 * nominal_m, ROD_LENGTH_RANGE.0, ROD_LENGTH_RANGE.1
+            ),
+            GeometryError::Angle { side, angle_rad } => write!(
+                f,
+                "impossible geometry: coupler angle on side {} is {:.3} deg, beyond +/-90 deg",
+                ["a", "b"][*side],
+                angle_rad.to_degrees()
+            ),
+            GeometryError::NotFinite => f.write_str("non-finite body state"),
+        }
+    }
+}
+
+/// The committed state of a connection.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ConnectionState {
+    pub friction: [FrictionState; 2],
+    /// Integral of the dissipated power [J].
+    pub dissipated_energy_j: f64,
+}
+
+/// Loads and diagnostics (SPEC 5 outputs) for the inputs now set.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Loads {
+    /// Force on body i at its pivot [N], world frame.
+    pub force_n: [Vector3<f64>; 2],
+    /// Moment on body i about its reference point [N m], world frame.
+    pub moment_nm: [Vector3<f64>; 2],
+    /// F [N], buff > 0.
+    pub coupler_force_n: f64,
+    pub compression_m: f64,
+    pub compression_rate_mps: f64,
+    pub angle_rad: [f64; 2],
+    pub vertical_angle_rad: [f64; 2],
+    /// T_i [N m], sign of theta_i.
+    pub align_torque_nm: [f64; 2],
+    /// f_i [N].
+    pub friction_force_n: [f64; 2],
+    pub gear_travel_m: [f64; 2],
+    /// Gears plus friction pairs [W].
+    pub dissipated_power_w: f64,
+    /// What a step commits: the friction responses (s*) at these inputs.
+    pub friction: [FrictionResponse; 2],
+    /// The gear's tangent at these inputs.
+    pub gear: GearResponse,
+}
+
+/// The connection: parameters plus the combined draft-gear law built from them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Connection {
+    params: ConnectionParams,
+    gear: SeriesGear,
+}
+
+/// The force laws on the rod, independent of how the rod's kinematics were found.
+struct RodLoads {
+    loads: Loads,
+    /// Torque on the rod at each side, about that body's z axis [N m].
+    rod_torque_nm: [f64; 2],
+}
+
+impl Connection {
+    pub fn new(params: ConnectionParams) -> Result<Connection, ParamError> {
+        let finite_positive = |x: f64| x.is_finite() && x > 0.0;
+        if !finite_positive(params.length_m) {
+            return Err(ParamError(format!(
+                "coupler.length must be > 0, got {}",
+                params.length_m
+            )));
+        }
+        if !(params.gap_m.is_finite() && params.gap_m >= 0.0 && params.gap_m < params.length_m) {
+            return Err(ParamError(format!(
+                "coupler.gap must be in [0, coupler.length), got {}",
+                params.gap_m
+            )));
+        }
+        for (side, name) in params.sides.iter().zip(["a", "b"]) {
+            if !side.pivot_m.iter().all(|c| c.is_finite()) {
+                return Err(ParamError(format!("{name}.pivot must be finite")));
+            }
+        }
+        let gear = SeriesGear::new(
+            params.gap_m,
+            params.sides[0].system.draft_gear.as_ref(),
+            params.sides[1].system.draft_gear.as_ref(),
+            RIGID_BAR_STIFFNESS_N_PER_M,
+        );
+        Ok(Connection { params, gear })
+    }
+
+    pub fn params(&self) -> &ConnectionParams {
+        &self.params
+    }
+
+    pub fn gear(&self) -> &SeriesGear {
+        &self.gear
+    }
+
+    fn pivots(&self) -> [Vector3<f64>; 2] {
+        [self.params.sides[0].pivot_m, self.params.sides[1].pivot_m]
+    }
+
+    /// The 3-D rod for two 6-DOF states, checked for possible geometry.
+    pub fn rod(&self, a: &BodyState, b: &BodyState) -> Result<Rod, GeometryError> {
+        let rod = rod_3d([a, b], self.pivots(), self.params.length_m);
+        self.check(&rod)?;
+        Ok(rod)
+    }
+
+    fn check(&self, rod: &Rod) -> Result<(), GeometryError> {
+        let l0 = self.params.length_m;
+        if !rod.length_m.is_finite() || !rod.compression_rate_mps.is_finite() {
+            return Err(GeometryError::NotFinite);
+        }
+        if !(rod.length_m >= ROD_LENGTH_RANGE.0 * l0 && rod.length_m <= ROD_LENGTH_RANGE.1 * l0) {
+            return Err(GeometryError::RodLength {
+                length_m: rod.length_m,
+                nominal_m: l0,
+            });
+        }
+        for side in 0..2 {
+            let angle = rod.angle_rad[side];
+            if !(angle.abs() <= std::f64::consts::FRAC_PI_2) {
+                return Err(GeometryError::Angle {
+                    side,
+                    angle_rad: angle,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The state at initialization: friction pairs released, referenced to the current angles.
+    pub fn initial_state(
+        &self,
+        a: &BodyState,
+        b: &BodyState,
+    ) -> Result<ConnectionState, GeometryError> {
+        let rod = self.rod(a, b)?;
+        let mut state = ConnectionState::default();
+        for i in 0..2 {
+            state.friction[i].theta_ref_rad = rod.angle_rad[i];
+        }
+        Ok(state)
+    }
+
+    /// Force laws on the rod: gear force, angling torques, friction (SPEC 1-2).
+    fn rod_loads(&self, state: &ConnectionState, rod: &Rod) -> RodLoads {
+        let gear = self
+            .gear
+            .response(rod.compression_m, rod.compression_rate_mps);
+        let f = gear.force_n;
+        let mut loads = Loads {
+            coupler_force_n: f,
+            compression_m: rod.compression_m,
+            compression_rate_mps: rod.compression_rate_mps,
+            angle_rad: rod.angle_rad,
+            vertical_angle_rad: rod.vertical_angle_rad,
+            gear_travel_m: gear.travel_m,
+            dissipated_power_w: gear.dissipated_power_w,
+            gear,
+            ..Default::default()
+        };
+        let mut rod_torque_nm = [0.0; 2];
+        for i in 0..2 {
+            let system = &self.params.sides[i].system;
+            let align = system.angling.torque(rod.angle_rad[i], f).torque_nm;
+            let (friction, radius) = match &system.friction {
+                Some(pair) => (
+                    pair.response(
+                        &state.friction[i],
+                        rod.angle_rad[i],
+                        rod.angle_rate_radps[i],
+                        f,
+                    ),
+                    pair.radius_m,
+                ),
+                None => (FrictionResponse::default(), 0.0),
+            };
+            loads.align_torque_nm[i] = align;
+            loads.friction_force_n[i] = friction.force_n;
+            loads.dissipated_power_w += friction.dissipated_power_w;
+            loads.friction[i] = friction;
+            rod_torque_nm[i] = -align - radius * friction.force_n;
+        }
+        RodLoads {
+            loads,
+            rod_torque_nm,
+        }
+    }
+
+    /// Loads on both carbodies from their 6-DOF states (the FMU's path).
+    pub fn loads(
+        &self,
+        state: &ConnectionState,
+        a: &BodyState,
+        b: &BodyState,
+    ) -> Result<Loads, GeometryError> {
+        let rod = self.rod(a, b)?;
+        Ok(self.loads_on_rod(state, &rod))
+    }
+
+    /// Loads for a rod already computed (and checked).
+    pub fn loads_on_rod(&self, state: &ConnectionState, rod: &Rod) -> Loads {
+        let RodLoads {
+            mut loads,
+            rod_torque_nm,
+        } = self.rod_loads(state, rod);
+        let n = rod.direction;
+        let torque = rod.body_z[0] * rod_torque_nm[0] + rod.body_z[1] * rod_torque_nm[1];
+        let shear = torque.cross(&n) / rod.length_m;
+        let force_a = n * loads.coupler_force_n + shear;
+        // The twist about the rod axis cannot be carried by shear: the pins react it, half each.
+        let half_twist = n * (0.5 * torque.dot(&n));
+        loads.force_n = [force_a, -force_a];
+        for i in 0..2 {
+            let arm = rod.pivot[i] - rod.origin[i];
+            loads.moment_nm[i] =
+                arm.cross(&loads.force_n[i]) - rod.body_z[i] * rod_torque_nm[i] + half_twist;
+        }
+        loads
+    }
+
+    /// The paper's planar model, SPEC 3 as written (for checking the 3-D path).
+    pub fn loads_planar(&self, state: &ConnectionState, a: &PlanarBody, b: &PlanarBody) -> Loads {
+        let c = [
+            -self.params.sides[0].pivot_m.x,
+            self.params.sides[1].pivot_m.x,
+        ];
+        let rod = rod_planar([a, b], c, self.params.length_m);
+        let RodLoads {
+            mut loads,
+            rod_torque_nm,
+        } = self.rod_loads(state, &rod);
+        let (nx, ny) = (rod.direction.x, rod.direction.y);
+        let (tx, ty) = (-ny, nx);
+        let q = -(rod_torque_nm[0] + rod_torque_nm[1]) / rod.length_m;
+        let f = loads.coupler_force_n;
+        let fa = (f * nx - q * tx, f * ny - q * ty);
+        let cross = |r: Vector3<f64>, fx: f64, fy: f64| r.x * fy - r.y * fx;
+        loads.force_n = [
+            Vector3::new(fa.0, fa.1, 0.0),
+            Vector3::new(-fa.0, -fa.1, 0.0),
+        ];
+        let ma = cross(rod.pivot[0] - rod.origin[0], fa.0, fa.1) - rod_torque_nm[0];
+        let mb = cross(rod.pivot[1] - rod.origin[1], -fa.0, -fa.1) - rod_torque_nm[1];
+        loads.moment_nm = [Vector3::new(0.0, 0.0, ma), Vector3::new(0.0, 0.0, mb)];
+        loads
+    }
+
+    /// Commits the state at the end of a step whose end inputs gave `loads` (the friction
+    /// states) and adds the energy dissipated over the step.
+    pub fn commit(&self, state: &mut ConnectionState, loads: &Loads, dissipated_j: f64) {
+        for i in 0..2 {
+            if let Some(pair) = &self.params.sides[i].system.friction {
+                state.friction[i] = pair.commit(&loads.friction[i], loads.angle_rad[i]);
+            }
+        }
+        state.dissipated_energy_j += dissipated_j;
+    }
+
+    /// Advances the state over a step of length h with the inputs held.
+    pub fn step_held(
+        &self,
+        state: &mut ConnectionState,
+        a: &BodyState,
+        b: &BodyState,
+        h: f64,
+    ) -> Result<Loads, GeometryError> {
+        let loads = self.loads(state, a, b)?;
+        self.commit(state, &loads, loads.dissipated_power_w * h);
+        Ok(loads)
+    }
+}

@@ -1,0 +1,220 @@
+//! Piecewise-linear force-travel curves on s >= 0, extended linearly beyond the last point.
+//!
+//! The draft-gear laws of SPEC 1 (tables, preload ramp, rigid impact) are all piecewise
+//! linear, so they are built once as `Curve`s and evaluated by a binary search. Series
+//! combination of two gears adds travel at equal force, which is again piecewise linear.
+
+/// A continuous, strictly increasing piecewise-linear function F(s) for s >= 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve {
+    /// Breakpoints s_k (strictly increasing, s_0 = 0).
+    s: Vec<f64>,
+    /// Values F_k at the breakpoints (strictly increasing).
+    f: Vec<f64>,
+    /// Slope beyond the last breakpoint (> 0).
+    tail_slope: f64,
+}
+
+impl Curve {
+    /// Builds a curve from breakpoints and a tail slope. The caller guarantees validity
+    /// (parameter files are validated before they reach this point).
+    pub fn new(s: Vec<f64>, f: Vec<f64>, tail_slope: f64) -> Self {
+        debug_assert!(!s.is_empty() && s.len() == f.len() && s[0] == 0.0);
+        debug_assert!(s.windows(2).all(|w| w[1] > w[0]));
+        Curve { s, f, tail_slope }
+    }
+
+    /// The straight line F = k s through the origin.
+    pub fn line(slope: f64) -> Self {
+        Curve::new(vec![0.0], vec![0.0], slope)
+    }
+
+    pub fn breakpoints(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.s.iter().copied().zip(self.f.iter().copied())
+    }
+
+    pub fn last_travel(&self) -> f64 {
+        *self.s.last().expect("curve has a point")
+    }
+
+    pub fn tail_slope(&self) -> f64 {
+        self.tail_slope
+    }
+
+    /// F(s) for s >= 0 (s < 0 is clamped to 0).
+    #[inline]
+    pub fn eval(&self, s: f64) -> f64 {
+        let s = s.max(0.0);
+        let n = self.s.len();
+        if s >= self.s[n - 1] {
+            return self.f[n - 1] + self.tail_slope * (s - self.s[n - 1]);
+        }
+        // First index with s_k > s; the segment is [k-1, k].
+        let k = self.s.partition_point(|&sk| sk <= s);
+        let (s0, s1, f0, f1) = (self.s[k - 1], self.s[k], self.f[k - 1], self.f[k]);
+        f0 + (f1 - f0) * (s - s0) / (s1 - s0)
+    }
+
+    /// Local slope dF/ds at s (right-hand slope on a breakpoint).
+    #[inline]
+    pub fn slope(&self, s: f64) -> f64 {
+        let s = s.max(0.0);
+        let n = self.s.len();
+        if s >= self.s[n - 1] {
+            return self.tail_slope;
+        }
+        let k = self.s.partition_point(|&sk| sk <= s);
+        (self.f[k] - self.f[k - 1]) / (self.s[k] - self.s[k - 1])
+    }
+
+    /// The inverse s(F) for F >= 0 (F below F(0) maps to 0).
+    #[inline]
+    pub fn inverse(&self, force: f64) -> f64 {
+        let n = self.f.len();
+        if force <= self.f[0] {
+            return 0.0;
+        }
+        if force >= self.f[n - 1] {
+            return self.s[n - 1] + (force - self.f[n - 1]) / self.tail_slope;
+        }
+        let k = self.f.partition_point(|&fk| fk <= force);
+        let (s0, s1, f0, f1) = (self.s[k - 1], self.s[k], self.f[k - 1], self.f[k]);
+        s0 + (s1 - s0) * (force - f0) / (f1 - f0)
+    }
+
+    /// Pointwise minimum of two curves, exact: crossings inside segments become breakpoints.
+    pub fn min(&self, other: &Curve) -> Curve {
+        let mut grid: Vec<f64> = self.s.iter().chain(other.s.iter()).copied().collect();
+        grid.sort_by(|p, q| p.partial_cmp(q).expect("finite breakpoints"));
+        grid.dedup();
+        let diff = |s: f64| self.eval(s) - other.eval(s);
+        let mut s_out = Vec::with_capacity(grid.len() + 2);
+        let mut push = |s: f64| {
+            if s_out.last().map_or(true, |&last: &f64| s > last) {
+                s_out.push(s);
+            }
+        };
+        for w in grid.windows(2) {
+            push(w[0]);
+            let (d0, d1) = (diff(w[0]), diff(w[1]));
+            if d0 * d1 < 0.0 {
+                push(w[0] + (w[1] - w[0]) * d0 / (d0 - d1));
+            }
+        }
+        let last = *grid.last().expect("non-empty grid");
+        push(last);
+        // A crossing of the two tails beyond the last breakpoint.
+        let d_last = diff(last);
+        let dslope = self.tail_slope - other.tail_slope;
+        if d_last * dslope < 0.0 {
+            push(last - d_last / dslope);
+        }
+        let f_out = s_out
+            .iter()
+            .map(|&s| self.eval(s).min(other.eval(s)))
+            .collect();
+        let end = *s_out.last().expect("non-empty");
+        let tail = if self.eval(end + 1.0) <= other.eval(end + 1.0) {
+            self.tail_slope
+        } else {
+            other.tail_slope
+        };
+        Curve::new(s_out, f_out, tail).without_collinear_points()
+    }
+
+    /// Series combination: travel adds at equal force. `None` stands for a rigid side,
+    /// which adds no travel.
+    pub fn series(a: Option<&Curve>, b: Option<&Curve>) -> Option<Curve> {
+        match (a, b) {
+            (None, None) => None,
+            (Some(c), None) | (None, Some(c)) => Some(c.clone()),
+            (Some(a), Some(b)) => {
+                let mut forces: Vec<f64> = a.f.iter().chain(b.f.iter()).copied().collect();
+                forces.sort_by(|p, q| p.partial_cmp(q).expect("finite forces"));
+                forces.dedup();
+                let s = forces
+                    .iter()
+                    .map(|&f| a.inverse(f) + b.inverse(f))
+                    .collect();
+                let tail = 1.0 / (1.0 / a.tail_slope + 1.0 / b.tail_slope);
+                Some(Curve::new(s, forces, tail))
+            }
+        }
+    }
+
+    /// Drops interior points that lie on the line through their neighbours, so that
+    /// evaluation searches as few points as possible.
+    fn without_collinear_points(self) -> Curve {
+        let n = self.s.len();
+        if n < 3 {
+            return self;
+        }
+        let mut s = vec![self.s[0]];
+        let mut f = vec![self.f[0]];
+        for k in 1..n {
+            let slope_in = (self.f[k] - f[f.len() - 1]) / (self.s[k] - s[s.len() - 1]);
+            let slope_out = if k + 1 < n {
+                (self.f[k + 1] - self.f[k]) / (self.s[k + 1] - self.s[k])
+            } else {
+                self.tail_slope
+            };
+            if (slope_in - slope_out).abs() > 1e-12 * slope_in.abs().max(slope_out.abs()) {
+                s.push(self.s[k]);
+                f.push(self.f[k]);
+            }
+        }
+        Curve::new(s, f, self.tail_slope)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Curve {
+        Curve::new(vec![0.0, 1.0, 3.0], vec![10.0, 20.0, 60.0], 5.0)
+    }
+
+    #[test]
+    fn eval_interpolates_and_extends() {
+        let c = sample();
+        assert_eq!(c.eval(0.0), 10.0);
+        assert_eq!(c.eval(0.5), 15.0);
+        assert_eq!(c.eval(2.0), 40.0);
+        assert_eq!(c.eval(4.0), 65.0);
+        assert_eq!(c.slope(2.0), 20.0);
+        assert_eq!(c.slope(10.0), 5.0);
+    }
+
+    #[test]
+    fn inverse_undoes_eval() {
+        let c = sample();
+        for k in 0..100 {
+            let s = k as f64 * 0.05;
+            assert!((c.inverse(c.eval(s)) - s).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn min_with_preload_ramp_inserts_the_crossing() {
+        let ramp = Curve::line(1000.0);
+        let m = ramp.min(&sample());
+        // ramp meets 10 + 10 s at s = 10/990
+        let sp = 10.0 / 990.0;
+        assert!((m.eval(sp) - 1000.0 * sp).abs() < 1e-9);
+        assert!((m.eval(sp / 2.0) - 500.0 * sp).abs() < 1e-9);
+        assert!((m.eval(2.0) - 40.0).abs() < 1e-12);
+        assert_eq!(m.eval(0.0), 0.0);
+    }
+
+    #[test]
+    fn series_of_identical_curves_halves_the_travel() {
+        let c = Curve::line(1000.0).min(&sample());
+        let both = Curve::series(Some(&c), Some(&c)).unwrap();
+        for k in 0..200 {
+            let s = k as f64 * 0.037;
+            let expected = c.eval(s / 2.0);
+            assert!((both.eval(s) - expected).abs() <= 1e-12 * expected.max(1.0));
+        }
+    }
+}

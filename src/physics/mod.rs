@@ -1,0 +1,23 @@
+//! The pure physics core: no FFI, no unsafe, no global state. Reads like SPEC.md.
+
+pub mod angling;
+pub mod connection;
+pub mod curve;
+pub mod draft_gear;
+pub mod kinematics;
+pub mod presets;
+pub mod stability;
+#[doc(hidden)]
+pub mod test_rng;
+
+pub use angling::{AnglingMechanism, FrictionModel, FrictionPair, FrictionState, ShoulderModel};
+pub use connection::{
+    Connection, ConnectionParams, ConnectionState, GeometryError, Loads, ParamError, Side,
+};
+pub use draft_gear::{DraftGear, SeriesGear};
+pub use kinematics::{BodyState, PlanarBody};
+pub use presets::{Preset, PresetError};
+pub use stability::StabilityInputs;
+
+#[cfg(test)]
+mod tests;
