@@ -2,5 +2,6 @@
 //!
 //! `physics` is the pure core; `fmi2` is the thin C-API layer above it (the only unsafe code).
 
+pub mod fmi2;
 #[deny(unsafe_code)]
 pub mod physics;

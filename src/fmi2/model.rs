@@ -1,0 +1,612 @@
+//! The coupler model behind the FMI variables: inputs become body states, parameters become a
+//! `Connection`, outputs are read off its `Loads`, and a step advances its state.
+
+use super::variables::{
+    Causality, Integer, Real, Str, FRICTIONMODEL_ITEMS, SHOULDERMODEL_ITEMS, SYSTEMKIND_ITEMS,
+};
+use crate::physics::presets::BUILTIN_NAMES;
+use crate::physics::{
+    AnglingMechanism, BodyState, Connection, ConnectionParams, ConnectionState, FrictionModel,
+    Loads, Preset, ShoulderModel,
+};
+use nalgebra::Vector3;
+use std::path::{Path, PathBuf};
+
+/// Which life-cycle phase a value is set in (what may be set depends on it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Phase {
+    Instantiated,
+    Initialization,
+    Stepping,
+}
+
+/// The 12 inputs of each side, in BodyState order.
+const INPUTS: [[Real; 12]; 2] = [
+    [
+        Real::AX,
+        Real::AY,
+        Real::AZ,
+        Real::ARoll,
+        Real::APitch,
+        Real::AYaw,
+        Real::AVx,
+        Real::AVy,
+        Real::AVz,
+        Real::AWx,
+        Real::AWy,
+        Real::AWz,
+    ],
+    [
+        Real::BX,
+        Real::BY,
+        Real::BZ,
+        Real::BRoll,
+        Real::BPitch,
+        Real::BYaw,
+        Real::BVx,
+        Real::BVy,
+        Real::BVz,
+        Real::BWx,
+        Real::BWy,
+        Real::BWz,
+    ],
+];
+
+/// Parameters whose defaults come from the side's preset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PresetParam {
+    ShiftVelocity,
+    RigidImpactStiffness,
+    PreloadRampStiffness,
+    FreeAngle,
+    MaxAngle,
+    AnglingArm,
+    AnglingStiffness,
+    FrictionCoefficient,
+    FrictionRadius,
+    FrictionStickDisplacement,
+    FrictionKineticVelocity,
+}
+
+/// What a Real variable is, for the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Slot {
+    Input,
+    Output(Output),
+    Length,
+    Gap,
+    Pivot(usize, usize),
+    Preset(usize, PresetParam),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Output {
+    Force(usize, usize),
+    Moment(usize, usize),
+    CouplerForce,
+    Compression,
+    CompressionRate,
+    Angle(usize),
+    VerticalAngle(usize),
+    AlignTorque(usize),
+    FrictionForce(usize),
+    GearTravel(usize),
+    DissipatedPower,
+    DissipatedEnergy,
+}
+
+fn slot(var: Real) -> Slot {
+    use Output as O;
+    use PresetParam as P;
+    use Real as R;
+    match var {
+        R::AX
+        | R::AY
+        | R::AZ
+        | R::ARoll
+        | R::APitch
+        | R::AYaw
+        | R::AVx
+        | R::AVy
+        | R::AVz
+        | R::AWx
+        | R::AWy
+        | R::AWz
+        | R::BX
+        | R::BY
+        | R::BZ
+        | R::BRoll
+        | R::BPitch
+        | R::BYaw
+        | R::BVx
+        | R::BVy
+        | R::BVz
+        | R::BWx
+        | R::BWy
+        | R::BWz => Slot::Input,
+        R::AFx => Slot::Output(O::Force(0, 0)),
+        R::AFy => Slot::Output(O::Force(0, 1)),
+        R::AFz => Slot::Output(O::Force(0, 2)),
+        R::AMx => Slot::Output(O::Moment(0, 0)),
+        R::AMy => Slot::Output(O::Moment(0, 1)),
+        R::AMz => Slot::Output(O::Moment(0, 2)),
+        R::BFx => Slot::Output(O::Force(1, 0)),
+        R::BFy => Slot::Output(O::Force(1, 1)),
+        R::BFz => Slot::Output(O::Force(1, 2)),
+        R::BMx => Slot::Output(O::Moment(1, 0)),
+        R::BMy => Slot::Output(O::Moment(1, 1)),
+        R::BMz => Slot::Output(O::Moment(1, 2)),
+        R::CouplerForce => Slot::Output(O::CouplerForce),
+        R::CouplerCompression => Slot::Output(O::Compression),
+        R::CouplerCompressionRate => Slot::Output(O::CompressionRate),
+        R::AAngle => Slot::Output(O::Angle(0)),
+        R::BAngle => Slot::Output(O::Angle(1)),
+        R::AVerticalAngle => Slot::Output(O::VerticalAngle(0)),
+        R::BVerticalAngle => Slot::Output(O::VerticalAngle(1)),
+        R::AAlignTorque => Slot::Output(O::AlignTorque(0)),
+        R::BAlignTorque => Slot::Output(O::AlignTorque(1)),
+        R::AFrictionForce => Slot::Output(O::FrictionForce(0)),
+        R::BFrictionForce => Slot::Output(O::FrictionForce(1)),
+        R::AGearTravel => Slot::Output(O::GearTravel(0)),
+        R::BGearTravel => Slot::Output(O::GearTravel(1)),
+        R::CouplerDissipatedPower => Slot::Output(O::DissipatedPower),
+        R::CouplerDissipatedEnergy => Slot::Output(O::DissipatedEnergy),
+        R::CouplerLength => Slot::Length,
+        R::CouplerGap => Slot::Gap,
+        R::APivotX => Slot::Pivot(0, 0),
+        R::APivotY => Slot::Pivot(0, 1),
+        R::APivotZ => Slot::Pivot(0, 2),
+        R::BPivotX => Slot::Pivot(1, 0),
+        R::BPivotY => Slot::Pivot(1, 1),
+        R::BPivotZ => Slot::Pivot(1, 2),
+        R::AShiftVelocity => Slot::Preset(0, P::ShiftVelocity),
+        R::BShiftVelocity => Slot::Preset(1, P::ShiftVelocity),
+        R::ARigidImpactStiffness => Slot::Preset(0, P::RigidImpactStiffness),
+        R::BRigidImpactStiffness => Slot::Preset(1, P::RigidImpactStiffness),
+        R::APreloadRampStiffness => Slot::Preset(0, P::PreloadRampStiffness),
+        R::BPreloadRampStiffness => Slot::Preset(1, P::PreloadRampStiffness),
+        R::AFreeAngle => Slot::Preset(0, P::FreeAngle),
+        R::BFreeAngle => Slot::Preset(1, P::FreeAngle),
+        R::AMaxAngle => Slot::Preset(0, P::MaxAngle),
+        R::BMaxAngle => Slot::Preset(1, P::MaxAngle),
+        R::AAnglingArm => Slot::Preset(0, P::AnglingArm),
+        R::BAnglingArm => Slot::Preset(1, P::AnglingArm),
+        R::AAnglingStiffness => Slot::Preset(0, P::AnglingStiffness),
+        R::BAnglingStiffness => Slot::Preset(1, P::AnglingStiffness),
+        R::AFrictionCoefficient => Slot::Preset(0, P::FrictionCoefficient),
+        R::BFrictionCoefficient => Slot::Preset(1, P::FrictionCoefficient),
+        R::AFrictionRadius => Slot::Preset(0, P::FrictionRadius),
+        R::BFrictionRadius => Slot::Preset(1, P::FrictionRadius),
+        R::AFrictionStickDisplacement => Slot::Preset(0, P::FrictionStickDisplacement),
+        R::BFrictionStickDisplacement => Slot::Preset(1, P::FrictionStickDisplacement),
+        R::AFrictionKineticVelocity => Slot::Preset(0, P::FrictionKineticVelocity),
+        R::BFrictionKineticVelocity => Slot::Preset(1, P::FrictionKineticVelocity),
+    }
+}
+
+/// The field of a preset a preset parameter stands for (None: this system has no such part).
+fn preset_field(preset: &mut Preset, param: PresetParam) -> Option<&mut f64> {
+    use PresetParam as P;
+    match param {
+        P::ShiftVelocity => preset
+            .draft_gear
+            .as_mut()
+            .map(|g| &mut g.shift_velocity_mps),
+        P::RigidImpactStiffness => preset
+            .draft_gear
+            .as_mut()
+            .map(|g| &mut g.rigid_impact_stiffness_n_per_m),
+        P::PreloadRampStiffness => preset
+            .draft_gear
+            .as_mut()
+            .map(|g| &mut g.preload_ramp_stiffness_n_per_m),
+        P::FreeAngle | P::MaxAngle | P::AnglingArm | P::AnglingStiffness => {
+            match &mut preset.angling {
+                AnglingMechanism::Free => None,
+                AnglingMechanism::AligningShoulder {
+                    free_angle_rad,
+                    max_angle_rad,
+                    arm_m,
+                    stiffness_n_per_rad,
+                    ..
+                } => Some(match param {
+                    P::FreeAngle => free_angle_rad,
+                    P::MaxAngle => max_angle_rad,
+                    P::AnglingArm => arm_m,
+                    _ => stiffness_n_per_rad,
+                }),
+                AnglingMechanism::Stop {
+                    free_angle_rad,
+                    arm_m,
+                    stiffness_n_per_rad,
+                } => match param {
+                    P::FreeAngle => Some(free_angle_rad),
+                    P::MaxAngle => None,
+                    P::AnglingArm => Some(arm_m),
+                    _ => Some(stiffness_n_per_rad),
+                },
+            }
+        }
+        P::FrictionCoefficient => preset.friction.as_mut().map(|f| &mut f.coefficient),
+        P::FrictionRadius => preset.friction.as_mut().map(|f| &mut f.radius_m),
+        P::FrictionStickDisplacement => preset
+            .friction
+            .as_mut()
+            .map(|f| &mut f.stick_displacement_m),
+        P::FrictionKineticVelocity => preset
+            .friction
+            .as_mut()
+            .map(|f| &mut f.kinetic_velocity_mps),
+    }
+}
+
+/// The range a preset parameter must lie in.
+fn check_preset_param(param: PresetParam, value: f64) -> Result<(), String> {
+    use PresetParam as P;
+    let ok = match param {
+        P::FrictionCoefficient => value >= 0.0,
+        P::FreeAngle => (0.0..std::f64::consts::FRAC_PI_2).contains(&value),
+        P::MaxAngle => value > 0.0 && value < std::f64::consts::FRAC_PI_2,
+        _ => value > 0.0,
+    };
+    if ok {
+        Ok(())
+    } else {
+        Err(format!(
+            "value {value} out of range ({param:?} must be positive; angles below 90 deg; mu >= 0)"
+        ))
+    }
+}
+
+/// Everything an instance's model holds. Clone = an FMU state.
+#[derive(Clone, Debug)]
+pub struct Model {
+    resources: PathBuf,
+    /// The built-in presets as read from resources/presets at instantiation.
+    presets: Vec<Preset>,
+    /// Values of inputs and parameters (indexed by Real); outputs are computed.
+    reals: [f64; Real::COUNT],
+    /// Preset parameters the user set.
+    overridden: [bool; Real::COUNT],
+    integers: [i32; Integer::COUNT],
+    strings: [String; Str::COUNT],
+    /// Built when initialization starts; rebuilt if a parameter changes during it.
+    connection: Option<Connection>,
+    state: ConnectionState,
+    /// Friction states are referenced to the angles at the end of initialization.
+    initialized: bool,
+    /// Loads for the inputs now set (None: inputs or state changed since).
+    loads: Option<Loads>,
+}
+
+impl Model {
+    /// Reads the presets from `resources/presets/<name>.json`.
+    pub fn new(resources: &Path) -> Result<Model, String> {
+        let presets = BUILTIN_NAMES
+            .iter()
+            .map(|name| Preset::from_file(&resources.join("presets").join(format!("{name}.json"))))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| format!("cannot load the presets from the FMU's resources: {e}"))?;
+        let mut reals = [0.0; Real::COUNT];
+        for var in Real::ALL {
+            reals[var as usize] = var.info().start;
+        }
+        let mut model = Model {
+            resources: resources.to_path_buf(),
+            presets,
+            reals,
+            overridden: [false; Real::COUNT],
+            integers: Integer::ALL.map(|v| v.info().start),
+            strings: Str::ALL.map(|v| v.info().start.to_string()),
+            connection: None,
+            state: ConnectionState::default(),
+            initialized: false,
+            loads: None,
+        };
+        // The getters show the effective defaults of the default systems from the start.
+        model
+            .build()
+            .map_err(|e| format!("default configuration: {e}"))?;
+        model.connection = None;
+        Ok(model)
+    }
+
+    pub fn resources(&self) -> &Path {
+        &self.resources
+    }
+
+    fn body(&self, side: usize) -> BodyState {
+        let v = INPUTS[side].map(|var| self.reals[var as usize]);
+        BodyState {
+            position: Vector3::new(v[0], v[1], v[2]),
+            roll: v[3],
+            pitch: v[4],
+            yaw: v[5],
+            velocity: Vector3::new(v[6], v[7], v[8]),
+            angular_velocity: Vector3::new(v[9], v[10], v[11]),
+        }
+    }
+
+    /// One side's system: preset or user file, the chosen laws, the user's overrides.
+    fn side_system(&mut self, side: usize) -> Result<Preset, String> {
+        let (system_var, shoulder_var, friction_var, file_var) = [
+            (
+                Integer::ASystem,
+                Integer::AShoulderModel,
+                Integer::AFrictionModel,
+                Str::ASystemFile,
+            ),
+            (
+                Integer::BSystem,
+                Integer::BShoulderModel,
+                Integer::BFrictionModel,
+                Str::BSystemFile,
+            ),
+        ][side];
+        let file = &self.strings[file_var as usize];
+        let mut preset = if file.is_empty() {
+            let k = self.integers[system_var as usize];
+            self.presets[(k - 1) as usize].clone()
+        } else {
+            let path = match file.strip_prefix("file:") {
+                Some(_) => super::uri::resource_path(file)?,
+                None => PathBuf::from(file),
+            };
+            Preset::from_file(&path).map_err(|e| format!("{}: {e}", file_var.info().name))?
+        };
+        if let AnglingMechanism::AligningShoulder { model, .. } = &mut preset.angling {
+            *model = [ShoulderModel::Continuous, ShoulderModel::AsPrinted]
+                [(self.integers[shoulder_var as usize] - 1) as usize];
+        }
+        if let Some(pair) = &mut preset.friction {
+            pair.model = [FrictionModel::StickSlip, FrictionModel::AsPrinted]
+                [(self.integers[friction_var as usize] - 1) as usize];
+        }
+        for var in Real::ALL {
+            if let Slot::Preset(s, param) = slot(var) {
+                if s != side {
+                    continue;
+                }
+                let idx = var as usize;
+                if let Some(field) = preset_field(&mut preset, param) {
+                    if self.overridden[idx] {
+                        *field = self.reals[idx];
+                    } else {
+                        self.reals[idx] = *field;
+                    }
+                }
+            }
+        }
+        if let AnglingMechanism::AligningShoulder {
+            free_angle_rad,
+            max_angle_rad,
+            ..
+        } = preset.angling
+        {
+            if max_angle_rad <= free_angle_rad {
+                return Err(format!(
+                    "{}.maxAngle ({max_angle_rad} rad) must exceed {}.freeAngle ({free_angle_rad} rad)",
+                    ["a", "b"][side],
+                    ["a", "b"][side]
+                ));
+            }
+        }
+        Ok(preset)
+    }
+
+    fn build(&mut self) -> Result<(), String> {
+        let a = self.side_system(0)?;
+        let b = self.side_system(1)?;
+        let mut params = ConnectionParams::new(a, b);
+        params.length_m = self.reals[Real::CouplerLength as usize];
+        params.gap_m = self.reals[Real::CouplerGap as usize];
+        for var in Real::ALL {
+            if let Slot::Pivot(side, axis) = slot(var) {
+                params.sides[side].pivot_m[axis] = self.reals[var as usize];
+            }
+        }
+        self.connection = Some(Connection::new(params).map_err(|e| e.0)?);
+        self.loads = None;
+        Ok(())
+    }
+
+    fn connection(&mut self) -> Result<&Connection, String> {
+        if self.connection.is_none() {
+            self.build()?;
+        }
+        Ok(self.connection.as_ref().expect("built"))
+    }
+
+    pub fn enter_initialization(&mut self) -> Result<(), String> {
+        self.build()
+    }
+
+    pub fn exit_initialization(&mut self) -> Result<(), String> {
+        let (a, b) = (self.body(0), self.body(1));
+        let state = self
+            .connection()?
+            .initial_state(&a, &b)
+            .map_err(|e| e.to_string())?;
+        self.state = state;
+        self.initialized = true;
+        self.loads = None;
+        Ok(())
+    }
+
+    /// The loads for the inputs now set (cached until an input or the state changes).
+    pub fn loads(&mut self) -> Result<&Loads, String> {
+        if self.loads.is_none() {
+            let (a, b) = (self.body(0), self.body(1));
+            if !self.initialized {
+                // During initialization the friction pairs are released at the current angles.
+                let state = self
+                    .connection()?
+                    .initial_state(&a, &b)
+                    .map_err(|e| e.to_string())?;
+                self.state = state;
+            }
+            let state = self.state;
+            let loads = self
+                .connection()?
+                .loads(&state, &a, &b)
+                .map_err(|e| e.to_string())?;
+            if !loads
+                .force_n
+                .iter()
+                .chain(loads.moment_nm.iter())
+                .all(|v| v.iter().all(|c| c.is_finite()))
+            {
+                return Err("the loads are not finite for these inputs".into());
+            }
+            self.loads = Some(loads);
+        }
+        Ok(self.loads.as_ref().expect("computed"))
+    }
+
+    pub fn get_real(&mut self, var: Real) -> Result<f64, String> {
+        let value = match slot(var) {
+            Slot::Output(Output::DissipatedEnergy) => self.state.dissipated_energy_j,
+            Slot::Output(out) => {
+                let l = self.loads()?;
+                match out {
+                    Output::Force(i, k) => l.force_n[i][k],
+                    Output::Moment(i, k) => l.moment_nm[i][k],
+                    Output::CouplerForce => l.coupler_force_n,
+                    Output::Compression => l.compression_m,
+                    Output::CompressionRate => l.compression_rate_mps,
+                    Output::Angle(i) => l.angle_rad[i],
+                    Output::VerticalAngle(i) => l.vertical_angle_rad[i],
+                    Output::AlignTorque(i) => l.align_torque_nm[i],
+                    Output::FrictionForce(i) => l.friction_force_n[i],
+                    Output::GearTravel(i) => l.gear_travel_m[i],
+                    Output::DissipatedPower => l.dissipated_power_w,
+                    Output::DissipatedEnergy => unreachable!("handled above"),
+                }
+            }
+            Slot::Preset(..) => {
+                // Effective value: the override or the preset's (for the system now chosen).
+                self.connection()?;
+                self.reals[var as usize]
+            }
+            Slot::Input | Slot::Length | Slot::Gap | Slot::Pivot(..) => self.reals[var as usize],
+        };
+        Ok(value)
+    }
+
+    fn check_settable(name: &str, causality: Causality, phase: Phase) -> Result<(), String> {
+        match (causality, phase) {
+            (Causality::Output, _) => Err(format!("`{name}` is an output and cannot be set")),
+            (Causality::Parameter, Phase::Stepping) => Err(format!(
+                "`{name}` is a fixed parameter and cannot be set after initialization"
+            )),
+            _ => Ok(()),
+        }
+    }
+
+    fn parameters_changed(&mut self, phase: Phase) -> Result<(), String> {
+        self.loads = None;
+        match phase {
+            // Built (and checked) at initialization.
+            Phase::Instantiated => {
+                self.connection = None;
+                Ok(())
+            }
+            Phase::Initialization => self.build(),
+            Phase::Stepping => unreachable!("refused by check_settable"),
+        }
+    }
+
+    pub fn set_real(&mut self, var: Real, value: f64, phase: Phase) -> Result<(), String> {
+        let info = var.info();
+        Self::check_settable(info.name, info.causality, phase)?;
+        if !value.is_finite() {
+            return Err(format!(
+                "`{}` = {value} refused: inputs and parameters must be finite",
+                info.name
+            ));
+        }
+        let idx = var as usize;
+        match slot(var) {
+            Slot::Input => {
+                if self.reals[idx] != value {
+                    self.reals[idx] = value;
+                    self.loads = None;
+                }
+                Ok(())
+            }
+            Slot::Preset(_, param) => {
+                check_preset_param(param, value).map_err(|e| format!("`{}`: {e}", info.name))?;
+                let (old, was) = (self.reals[idx], self.overridden[idx]);
+                self.reals[idx] = value;
+                self.overridden[idx] = true;
+                self.parameters_changed(phase).inspect_err(|_| {
+                    self.reals[idx] = old;
+                    self.overridden[idx] = was;
+                })
+            }
+            _ => {
+                let old = self.reals[idx];
+                self.reals[idx] = value;
+                self.parameters_changed(phase)
+                    .inspect_err(|_| self.reals[idx] = old)
+            }
+        }
+    }
+
+    pub fn get_integer(&self, var: Integer) -> i32 {
+        self.integers[var as usize]
+    }
+
+    pub fn set_integer(&mut self, var: Integer, value: i32, phase: Phase) -> Result<(), String> {
+        let info = var.info();
+        Self::check_settable(info.name, info.causality, phase)?;
+        let items: &[&str] = match info.declared_type {
+            "SystemKind" => &SYSTEMKIND_ITEMS,
+            "ShoulderModel" => &SHOULDERMODEL_ITEMS,
+            _ => &FRICTIONMODEL_ITEMS,
+        };
+        if value < 1 || value as usize > items.len() {
+            let list: Vec<String> = items
+                .iter()
+                .enumerate()
+                .map(|(i, n)| format!("{} = {n}", i + 1))
+                .collect();
+            return Err(format!(
+                "`{}` = {value} is not a {}: {}",
+                info.name,
+                info.declared_type,
+                list.join(", ")
+            ));
+        }
+        let old = self.integers[var as usize];
+        self.integers[var as usize] = value;
+        if info.declared_type == "SystemKind" {
+            // A new system brings its own defaults for the parameters not set by the user.
+            self.connection = None;
+        }
+        self.parameters_changed(phase)
+            .inspect_err(|_| self.integers[var as usize] = old)
+    }
+
+    pub fn get_string(&self, var: Str) -> &str {
+        &self.strings[var as usize]
+    }
+
+    pub fn set_string(&mut self, var: Str, value: &str, phase: Phase) -> Result<(), String> {
+        let info = var.info();
+        Self::check_settable(info.name, info.causality, phase)?;
+        let old = std::mem::replace(&mut self.strings[var as usize], value.to_string());
+        self.parameters_changed(phase)
+            .inspect_err(|_| self.strings[var as usize] = old)
+    }
+
+    /// Advances the connection over a step of length h with the inputs held.
+    pub fn step(&mut self, h: f64) -> Result<(), String> {
+        let loads = *self.loads()?;
+        let connection = self.connection.as_ref().expect("built by loads()");
+        connection.commit(&mut self.state, &loads, loads.dissipated_power_w * h);
+        // With the state committed at these inputs the loads are unchanged (s = s*,
+        // theta_ref = theta), so the cache stays valid.
+        Ok(())
+    }
+}
