@@ -42,16 +42,9 @@ unsafe fn run(
     match outcome {
         Ok(result) => instance.finish(call, result),
         Err(payload) => {
-            let message = format!(
-                "{}: internal error (panic): {}",
-                call.name(),
-                panic_message(&*payload)
-            );
-            let _ = catch_unwind(AssertUnwindSafe(|| {
-                instance
-                    .logger
-                    .log(Fmi2Status::Fatal, Category::Fatal, &message)
-            }));
+            let message = format!("{}: internal error (panic): {}", call.name(), panic_message(&*payload));
+            let _ =
+                catch_unwind(AssertUnwindSafe(|| instance.logger.log(Fmi2Status::Fatal, Category::Fatal, &message)));
             instance.state = State::Fatal;
             Fmi2Status::Fatal
         }
@@ -135,14 +128,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     logging_on: Fmi2Boolean,
 ) -> Fmi2Component {
     catch_unwind(AssertUnwindSafe(|| {
-        instantiate(
-            instance_name,
-            fmu_type,
-            fmu_guid,
-            fmu_resource_location,
-            functions,
-            logging_on,
-        )
+        instantiate(instance_name, fmu_type, fmu_guid, fmu_resource_location, functions, logging_on)
     }))
     .unwrap_or(std::ptr::null_mut())
 }
@@ -172,18 +158,16 @@ unsafe fn instantiate(
         logging_on != FMI2_FALSE,
     );
     let fail = |message: String| {
-        logger.log(
-            Fmi2Status::Error,
-            Category::Error,
-            &format!("fmi2Instantiate: {message}"),
-        );
+        logger.log(Fmi2Status::Error, Category::Error, &format!("fmi2Instantiate: {message}"));
         std::ptr::null_mut()
     };
     if name.is_empty() {
         return fail("instanceName is NULL or empty".into());
     }
     if fmu_type != FMI2_COSIMULATION {
-        return fail(format!("fmuType {fmu_type} refused: this FMU supports co-simulation (fmi2CoSimulation = 1) only"));
+        return fail(format!(
+            "fmuType {fmu_type} refused: this FMU supports co-simulation (fmi2CoSimulation = 1) only"
+        ));
     }
     match c_str(fmu_guid) {
         Some(g) if g == GUID => {}
@@ -206,10 +190,7 @@ unsafe fn instantiate(
         instance.logger.log(
             Fmi2Status::Ok,
             Category::Calls,
-            &format!(
-                "fmi2Instantiate(instanceName={name}, resources={})",
-                resources.display()
-            ),
+            &format!("fmi2Instantiate(instanceName={name}, resources={})", resources.display()),
         );
     }
     Box::into_raw(instance) as Fmi2Component
@@ -224,9 +205,7 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: Fmi2Component) {
         // SAFETY: c came from fmi2Instantiate (Box::into_raw) and is freed once.
         let instance = Box::from_raw(c as *mut Instance);
         if instance.logger.logs_calls() {
-            instance
-                .logger
-                .log(Fmi2Status::Ok, Category::Calls, "fmi2FreeInstance()");
+            instance.logger.log(Fmi2Status::Ok, Category::Calls, "fmi2FreeInstance()");
         }
         drop(instance);
     }));
@@ -268,32 +247,19 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     run(
         c,
         Call::SetupExperiment,
-        || {
-            format!(
-                "startTime={start_time}, stopTimeDefined={stop_time_defined}, stopTime={stop_time}"
-            )
-        },
-        |inst| {
-            inst.setup_experiment(
-                start_time,
-                (stop_time_defined != FMI2_FALSE).then_some(stop_time),
-            )
-        },
+        || format!("startTime={start_time}, stopTimeDefined={stop_time_defined}, stopTime={stop_time}"),
+        |inst| inst.setup_experiment(start_time, (stop_time_defined != FMI2_FALSE).then_some(stop_time)),
     )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    run(c, Call::EnterInitializationMode, String::new, |inst| {
-        inst.enter_initialization_mode()
-    })
+    run(c, Call::EnterInitializationMode, String::new, |inst| inst.enter_initialization_mode())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: Fmi2Component) -> Fmi2Status {
-    run(c, Call::ExitInitializationMode, String::new, |inst| {
-        inst.exit_initialization_mode()
-    })
+    run(c, Call::ExitInitializationMode, String::new, |inst| inst.exit_initialization_mode())
 }
 
 #[no_mangle]
@@ -323,10 +289,7 @@ pub unsafe extern "C" fn fmi2GetReal(
             let (vrs, out) = (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
             for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
                 let var = Real::from_vr(r).ok_or_else(|| unknown("Real", r))?;
-                *slot = inst
-                    .model
-                    .get_real(var)
-                    .map_err(|e| Refusal::error(format!("`{}`: {e}", var.info().name)))?;
+                *slot = inst.model.get_real(var).map_err(|e| Refusal::error(format!("`{}`: {e}", var.info().name)))?;
             }
             Ok(())
         },
@@ -347,9 +310,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
         |inst| {
             let (vrs, out) = (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
             for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
-                *slot = inst
-                    .model
-                    .get_integer(Integer::from_vr(r).ok_or_else(|| unknown("Integer", r))?);
+                *slot = inst.model.get_integer(Integer::from_vr(r).ok_or_else(|| unknown("Integer", r))?);
             }
             Ok(())
         },
@@ -445,9 +406,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
             let phase = phase(inst.state);
             for (&r, &v) in vrs.iter().zip(values) {
                 let var = Integer::from_vr(r).ok_or_else(|| unknown("Integer", r))?;
-                inst.model
-                    .set_integer(var, v, phase)
-                    .map_err(Refusal::error)?;
+                inst.model.set_integer(var, v, phase).map_err(Refusal::error)?;
             }
             Ok(())
         },
@@ -491,12 +450,9 @@ pub unsafe extern "C" fn fmi2SetString(
             let phase = phase(inst.state);
             for (&r, &p) in vrs.iter().zip(values) {
                 let var = Str::from_vr(r).ok_or_else(|| unknown("String", r))?;
-                let text = c_str(p).ok_or_else(|| {
-                    Refusal::error(format!("`{}`: value is NULL or not UTF-8", var.info().name))
-                })?;
-                inst.model
-                    .set_string(var, text, phase)
-                    .map_err(Refusal::error)?;
+                let text = c_str(p)
+                    .ok_or_else(|| Refusal::error(format!("`{}`: value is NULL or not UTF-8", var.info().name)))?;
+                inst.model.set_string(var, text, phase).map_err(Refusal::error)?;
             }
             Ok(())
         },
@@ -506,36 +462,22 @@ pub unsafe extern "C" fn fmi2SetString(
 // ---------------------------------------------------------------- FMU state
 
 fn not_supported(what: &str) -> CallResult {
-    Err(Refusal::error(format!(
-        "{what} is not supported by this FMU (see modelDescription.xml)"
-    )))
+    Err(Refusal::error(format!("{what} is not supported by this FMU (see modelDescription.xml)")))
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(
-    c: Fmi2Component,
-    _state: *mut Fmi2FmuState,
-) -> Fmi2Status {
-    run(c, Call::GetFmuState, String::new, |_| {
-        not_supported("canGetAndSetFMUstate")
-    })
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
+    run(c, Call::GetFmuState, String::new, |_| not_supported("canGetAndSetFMUstate"))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, _state: Fmi2FmuState) -> Fmi2Status {
-    run(c, Call::SetFmuState, String::new, |_| {
-        not_supported("canGetAndSetFMUstate")
-    })
+    run(c, Call::SetFmuState, String::new, |_| not_supported("canGetAndSetFMUstate"))
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(
-    c: Fmi2Component,
-    _state: *mut Fmi2FmuState,
-) -> Fmi2Status {
-    run(c, Call::FreeFmuState, String::new, |_| {
-        not_supported("canGetAndSetFMUstate")
-    })
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
+    run(c, Call::FreeFmuState, String::new, |_| not_supported("canGetAndSetFMUstate"))
 }
 
 #[no_mangle]
@@ -544,9 +486,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     _state: Fmi2FmuState,
     _size: *mut usize,
 ) -> Fmi2Status {
-    run(c, Call::SerializedFmuStateSize, String::new, |_| {
-        not_supported("canSerializeFMUstate")
-    })
+    run(c, Call::SerializedFmuStateSize, String::new, |_| not_supported("canSerializeFMUstate"))
 }
 
 #[no_mangle]
@@ -556,9 +496,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     _bytes: *mut Fmi2Byte,
     _size: usize,
 ) -> Fmi2Status {
-    run(c, Call::SerializeFmuState, String::new, |_| {
-        not_supported("canSerializeFMUstate")
-    })
+    run(c, Call::SerializeFmuState, String::new, |_| not_supported("canSerializeFMUstate"))
 }
 
 #[no_mangle]
@@ -568,9 +506,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     _size: usize,
     _state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    run(c, Call::DeSerializeFmuState, String::new, |_| {
-        not_supported("canSerializeFMUstate")
-    })
+    run(c, Call::DeSerializeFmuState, String::new, |_| not_supported("canSerializeFMUstate"))
 }
 
 // ---------------------------------------------------------------- derivatives
@@ -585,9 +521,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     _dv_known: *const Fmi2Real,
     _dv_unknown: *mut Fmi2Real,
 ) -> Fmi2Status {
-    run(c, Call::GetDirectionalDerivative, String::new, |_| {
-        not_supported("providesDirectionalDerivative")
-    })
+    run(c, Call::GetDirectionalDerivative, String::new, |_| not_supported("providesDirectionalDerivative"))
 }
 
 #[no_mangle]
@@ -598,9 +532,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     _order: *const Fmi2Integer,
     _value: *const Fmi2Real,
 ) -> Fmi2Status {
-    run(c, Call::SetRealInputDerivatives, String::new, |_| {
-        not_supported("canInterpolateInputs")
-    })
+    run(c, Call::SetRealInputDerivatives, String::new, |_| not_supported("canInterpolateInputs"))
 }
 
 #[no_mangle]
@@ -611,9 +543,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     _order: *const Fmi2Integer,
     _value: *mut Fmi2Real,
 ) -> Fmi2Status {
-    run(c, Call::GetRealOutputDerivatives, String::new, |_| {
-        not_supported("maxOutputDerivativeOrder > 0")
-    })
+    run(c, Call::GetRealOutputDerivatives, String::new, |_| not_supported("maxOutputDerivativeOrder > 0"))
 }
 
 // ---------------------------------------------------------------- stepping
@@ -643,17 +573,11 @@ pub unsafe extern "C" fn fmi2CancelStep(c: Fmi2Component) -> Fmi2Status {
 
 /// fmi2Discard for a status kind this synchronous FMU has no information on.
 fn no_such_status(kind: c_int) -> CallResult {
-    Err(Refusal::discard(format!(
-        "status kind {kind} is not available: the FMU is synchronous"
-    )))
+    Err(Refusal::discard(format!("status kind {kind} is not available: the FMU is synchronous")))
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Status,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Status) -> Fmi2Status {
     run(
         c,
         Call::GetStatus,
@@ -672,11 +596,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Real,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Real) -> Fmi2Status {
     run(
         c,
         Call::GetStatus,
@@ -695,11 +615,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Integer,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Integer) -> Fmi2Status {
     run(
         c,
         Call::GetStatus,
@@ -712,11 +628,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2Boolean,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
     run(
         c,
         Call::GetStatus,
@@ -736,11 +648,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(
-    c: Fmi2Component,
-    kind: c_int,
-    value: *mut Fmi2String,
-) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2String) -> Fmi2Status {
     run(
         c,
         Call::GetStatus,

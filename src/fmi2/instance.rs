@@ -79,23 +79,9 @@ const fn states(list: &[State]) -> u16 {
 }
 
 use State::*;
-const CONFIGURED: u16 = states(&[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-]);
-const READABLE: u16 = states(&[
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-]);
+const CONFIGURED: u16 =
+    states(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+const READABLE: u16 = states(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
 const SETTABLE: u16 = states(&[Instantiated, InitializationMode, StepComplete]);
 
 impl Call {
@@ -116,9 +102,7 @@ impl Call {
             | Call::DeSerializeFmuState => CONFIGURED,
             Call::GetDirectionalDerivative => READABLE,
             Call::SetRealInputDerivatives => SETTABLE,
-            Call::GetRealOutputDerivatives => {
-                states(&[StepComplete, StepFailed, StepCanceled, Terminated, Error])
-            }
+            Call::GetRealOutputDerivatives => states(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]),
             Call::DoStep => states(&[StepComplete]),
             // Synchronous: there is never a step in progress to cancel.
             Call::CancelStep => 0,
@@ -171,17 +155,11 @@ pub struct Refusal {
 
 impl Refusal {
     pub fn error(message: impl Into<String>) -> Refusal {
-        Refusal {
-            status: Fmi2Status::Error,
-            message: message.into(),
-        }
+        Refusal { status: Fmi2Status::Error, message: message.into() }
     }
 
     pub fn discard(message: impl Into<String>) -> Refusal {
-        Refusal {
-            status: Fmi2Status::Discard,
-            message: message.into(),
-        }
+        Refusal { status: Fmi2Status::Discard, message: message.into() }
     }
 }
 
@@ -225,11 +203,7 @@ impl Instance {
     /// Checks the state machine; logs the call when call logging is on.
     pub fn begin(&mut self, call: Call, details: impl FnOnce() -> String) -> CallResult {
         if self.logger.logs_calls() {
-            self.logger.log(
-                Fmi2Status::Ok,
-                Category::Calls,
-                &format!("{}({})", call.name(), details()),
-            );
+            self.logger.log(Fmi2Status::Ok, Category::Calls, &format!("{}({})", call.name(), details()));
         }
         if self.state == State::Fatal && call != Call::FreeInstance {
             return Err(Refusal {
@@ -238,11 +212,7 @@ impl Instance {
             });
         }
         if !call.allowed_in(self.state) {
-            return Err(Refusal::error(format!(
-                "{} is not allowed in state {:?}",
-                call.name(),
-                self.state
-            )));
+            return Err(Refusal::error(format!("{} is not allowed in state {:?}", call.name(), self.state)));
         }
         Ok(())
     }
@@ -252,11 +222,7 @@ impl Instance {
         match result {
             Ok(()) => Fmi2Status::Ok,
             Err(r) => {
-                self.logger.log(
-                    r.status,
-                    Category::for_status(r.status),
-                    &format!("{}: {}", call.name(), r.message),
-                );
+                self.logger.log(r.status, Category::for_status(r.status), &format!("{}: {}", call.name(), r.message));
                 if r.status == Fmi2Status::Fatal {
                     self.state = State::Fatal;
                 }
@@ -267,15 +233,11 @@ impl Instance {
 
     pub fn setup_experiment(&mut self, start_time: f64, stop_time: Option<f64>) -> CallResult {
         if !start_time.is_finite() {
-            return Err(Refusal::error(format!(
-                "startTime {start_time} is not finite"
-            )));
+            return Err(Refusal::error(format!("startTime {start_time} is not finite")));
         }
         if let Some(stop) = stop_time {
             if !(stop.is_finite() && stop >= start_time) {
-                return Err(Refusal::error(format!(
-                    "stopTime {stop} is not a finite time >= startTime {start_time}"
-                )));
+                return Err(Refusal::error(format!("stopTime {stop} is not a finite time >= startTime {start_time}")));
             }
         }
         self.start_time = start_time;
@@ -317,9 +279,7 @@ impl Instance {
 
     pub fn do_step(&mut self, current: f64, step: f64) -> CallResult {
         if !(step.is_finite() && step > 0.0) {
-            return Err(Refusal::error(format!(
-                "communicationStepSize {step} must be > 0"
-            )));
+            return Err(Refusal::error(format!("communicationStepSize {step} must be > 0")));
         }
         if !current.is_finite() || (current - self.time).abs() > self.tolerance() {
             return Err(Refusal::error(format!(

@@ -50,12 +50,7 @@ impl Logger {
         instance_name: CString,
         logging_on: bool,
     ) -> Logger {
-        Logger {
-            callback,
-            environment,
-            instance_name,
-            enabled: [logging_on; LOG_CATEGORIES.len()],
-        }
+        Logger { callback, environment, instance_name, enabled: [logging_on; LOG_CATEGORIES.len()] }
     }
 
     pub fn instance_name(&self) -> &str {

@@ -1,13 +1,11 @@
 //! The coupler model behind the FMI variables: inputs become body states, parameters become a
 //! `Connection`, outputs are read off its `Loads`, and a step advances its state.
 
-use super::variables::{
-    Causality, Integer, Real, Str, FRICTIONMODEL_ITEMS, SHOULDERMODEL_ITEMS, SYSTEMKIND_ITEMS,
-};
+use super::variables::{Causality, Integer, Real, Str, FRICTIONMODEL_ITEMS, SHOULDERMODEL_ITEMS, SYSTEMKIND_ITEMS};
 use crate::physics::presets::BUILTIN_NAMES;
 use crate::physics::{
-    AnglingMechanism, BodyState, Connection, ConnectionParams, ConnectionState, FrictionModel,
-    Loads, Preset, ShoulderModel,
+    AnglingMechanism, BodyState, Connection, ConnectionParams, ConnectionState, FrictionModel, Loads, Preset,
+    ShoulderModel,
 };
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
@@ -188,55 +186,30 @@ fn slot(var: Real) -> Slot {
 fn preset_field(preset: &mut Preset, param: PresetParam) -> Option<&mut f64> {
     use PresetParam as P;
     match param {
-        P::ShiftVelocity => preset
-            .draft_gear
-            .as_mut()
-            .map(|g| &mut g.shift_velocity_mps),
-        P::RigidImpactStiffness => preset
-            .draft_gear
-            .as_mut()
-            .map(|g| &mut g.rigid_impact_stiffness_n_per_m),
-        P::PreloadRampStiffness => preset
-            .draft_gear
-            .as_mut()
-            .map(|g| &mut g.preload_ramp_stiffness_n_per_m),
-        P::FreeAngle | P::MaxAngle | P::AnglingArm | P::AnglingStiffness => {
-            match &mut preset.angling {
-                AnglingMechanism::Free => None,
-                AnglingMechanism::AligningShoulder {
-                    free_angle_rad,
-                    max_angle_rad,
-                    arm_m,
-                    stiffness_n_per_rad,
-                    ..
-                } => Some(match param {
-                    P::FreeAngle => free_angle_rad,
-                    P::MaxAngle => max_angle_rad,
-                    P::AnglingArm => arm_m,
-                    _ => stiffness_n_per_rad,
-                }),
-                AnglingMechanism::Stop {
-                    free_angle_rad,
-                    arm_m,
-                    stiffness_n_per_rad,
-                } => match param {
-                    P::FreeAngle => Some(free_angle_rad),
-                    P::MaxAngle => None,
-                    P::AnglingArm => Some(arm_m),
-                    _ => Some(stiffness_n_per_rad),
-                },
-            }
-        }
+        P::ShiftVelocity => preset.draft_gear.as_mut().map(|g| &mut g.shift_velocity_mps),
+        P::RigidImpactStiffness => preset.draft_gear.as_mut().map(|g| &mut g.rigid_impact_stiffness_n_per_m),
+        P::PreloadRampStiffness => preset.draft_gear.as_mut().map(|g| &mut g.preload_ramp_stiffness_n_per_m),
+        P::FreeAngle | P::MaxAngle | P::AnglingArm | P::AnglingStiffness => match &mut preset.angling {
+            AnglingMechanism::Free => None,
+            AnglingMechanism::AligningShoulder {
+                free_angle_rad, max_angle_rad, arm_m, stiffness_n_per_rad, ..
+            } => Some(match param {
+                P::FreeAngle => free_angle_rad,
+                P::MaxAngle => max_angle_rad,
+                P::AnglingArm => arm_m,
+                _ => stiffness_n_per_rad,
+            }),
+            AnglingMechanism::Stop { free_angle_rad, arm_m, stiffness_n_per_rad } => match param {
+                P::FreeAngle => Some(free_angle_rad),
+                P::MaxAngle => None,
+                P::AnglingArm => Some(arm_m),
+                _ => Some(stiffness_n_per_rad),
+            },
+        },
         P::FrictionCoefficient => preset.friction.as_mut().map(|f| &mut f.coefficient),
         P::FrictionRadius => preset.friction.as_mut().map(|f| &mut f.radius_m),
-        P::FrictionStickDisplacement => preset
-            .friction
-            .as_mut()
-            .map(|f| &mut f.stick_displacement_m),
-        P::FrictionKineticVelocity => preset
-            .friction
-            .as_mut()
-            .map(|f| &mut f.kinetic_velocity_mps),
+        P::FrictionStickDisplacement => preset.friction.as_mut().map(|f| &mut f.stick_displacement_m),
+        P::FrictionKineticVelocity => preset.friction.as_mut().map(|f| &mut f.kinetic_velocity_mps),
     }
 }
 
@@ -252,9 +225,7 @@ fn check_preset_param(param: PresetParam, value: f64) -> Result<(), String> {
     if ok {
         Ok(())
     } else {
-        Err(format!(
-            "value {value} out of range ({param:?} must be positive; angles below 90 deg; mu >= 0)"
-        ))
+        Err(format!("value {value} out of range ({param:?} must be positive; angles below 90 deg; mu >= 0)"))
     }
 }
 
@@ -304,9 +275,7 @@ impl Model {
             loads: None,
         };
         // The getters show the effective defaults of the default systems from the start.
-        model
-            .build()
-            .map_err(|e| format!("default configuration: {e}"))?;
+        model.build().map_err(|e| format!("default configuration: {e}"))?;
         model.connection = None;
         Ok(model)
     }
@@ -330,18 +299,8 @@ impl Model {
     /// One side's system: preset or user file, the chosen laws, the user's overrides.
     fn side_system(&mut self, side: usize) -> Result<Preset, String> {
         let (system_var, shoulder_var, friction_var, file_var) = [
-            (
-                Integer::ASystem,
-                Integer::AShoulderModel,
-                Integer::AFrictionModel,
-                Str::ASystemFile,
-            ),
-            (
-                Integer::BSystem,
-                Integer::BShoulderModel,
-                Integer::BFrictionModel,
-                Str::BSystemFile,
-            ),
+            (Integer::ASystem, Integer::AShoulderModel, Integer::AFrictionModel, Str::ASystemFile),
+            (Integer::BSystem, Integer::BShoulderModel, Integer::BFrictionModel, Str::BSystemFile),
         ][side];
         let file = &self.strings[file_var as usize];
         let mut preset = if file.is_empty() {
@@ -377,12 +336,7 @@ impl Model {
                 }
             }
         }
-        if let AnglingMechanism::AligningShoulder {
-            free_angle_rad,
-            max_angle_rad,
-            ..
-        } = preset.angling
-        {
+        if let AnglingMechanism::AligningShoulder { free_angle_rad, max_angle_rad, .. } = preset.angling {
             if max_angle_rad <= free_angle_rad {
                 return Err(format!(
                     "{}.maxAngle ({max_angle_rad} rad) must exceed {}.freeAngle ({free_angle_rad} rad)",
@@ -423,10 +377,7 @@ impl Model {
 
     pub fn exit_initialization(&mut self) -> Result<(), String> {
         let (a, b) = (self.body(0), self.body(1));
-        let state = self
-            .connection()?
-            .initial_state(&a, &b)
-            .map_err(|e| e.to_string())?;
+        let state = self.connection()?.initial_state(&a, &b).map_err(|e| e.to_string())?;
         self.state = state;
         self.initialized = true;
         self.loads = None;
@@ -439,23 +390,12 @@ impl Model {
             let (a, b) = (self.body(0), self.body(1));
             if !self.initialized {
                 // During initialization the friction pairs are released at the current angles.
-                let state = self
-                    .connection()?
-                    .initial_state(&a, &b)
-                    .map_err(|e| e.to_string())?;
+                let state = self.connection()?.initial_state(&a, &b).map_err(|e| e.to_string())?;
                 self.state = state;
             }
             let state = self.state;
-            let loads = self
-                .connection()?
-                .loads(&state, &a, &b)
-                .map_err(|e| e.to_string())?;
-            if !loads
-                .force_n
-                .iter()
-                .chain(loads.moment_nm.iter())
-                .all(|v| v.iter().all(|c| c.is_finite()))
-            {
+            let loads = self.connection()?.loads(&state, &a, &b).map_err(|e| e.to_string())?;
+            if !loads.force_n.iter().chain(loads.moment_nm.iter()).all(|v| v.iter().all(|c| c.is_finite())) {
                 return Err("the loads are not finite for these inputs".into());
             }
             self.loads = Some(loads);
@@ -496,9 +436,9 @@ impl Model {
     fn check_settable(name: &str, causality: Causality, phase: Phase) -> Result<(), String> {
         match (causality, phase) {
             (Causality::Output, _) => Err(format!("`{name}` is an output and cannot be set")),
-            (Causality::Parameter, Phase::Stepping) => Err(format!(
-                "`{name}` is a fixed parameter and cannot be set after initialization"
-            )),
+            (Causality::Parameter, Phase::Stepping) => {
+                Err(format!("`{name}` is a fixed parameter and cannot be set after initialization"))
+            }
             _ => Ok(()),
         }
     }
@@ -520,10 +460,7 @@ impl Model {
         let info = var.info();
         Self::check_settable(info.name, info.causality, phase)?;
         if !value.is_finite() {
-            return Err(format!(
-                "`{}` = {value} refused: inputs and parameters must be finite",
-                info.name
-            ));
+            return Err(format!("`{}` = {value} refused: inputs and parameters must be finite", info.name));
         }
         let idx = var as usize;
         match slot(var) {
@@ -547,8 +484,7 @@ impl Model {
             _ => {
                 let old = self.reals[idx];
                 self.reals[idx] = value;
-                self.parameters_changed(phase)
-                    .inspect_err(|_| self.reals[idx] = old)
+                self.parameters_changed(phase).inspect_err(|_| self.reals[idx] = old)
             }
         }
     }
@@ -566,17 +502,8 @@ impl Model {
             _ => &FRICTIONMODEL_ITEMS,
         };
         if value < 1 || value as usize > items.len() {
-            let list: Vec<String> = items
-                .iter()
-                .enumerate()
-                .map(|(i, n)| format!("{} = {n}", i + 1))
-                .collect();
-            return Err(format!(
-                "`{}` = {value} is not a {}: {}",
-                info.name,
-                info.declared_type,
-                list.join(", ")
-            ));
+            let list: Vec<String> = items.iter().enumerate().map(|(i, n)| format!("{} = {n}", i + 1)).collect();
+            return Err(format!("`{}` = {value} is not a {}: {}", info.name, info.declared_type, list.join(", ")));
         }
         let old = self.integers[var as usize];
         self.integers[var as usize] = value;
@@ -584,8 +511,7 @@ impl Model {
             // A new system brings its own defaults for the parameters not set by the user.
             self.connection = None;
         }
-        self.parameters_changed(phase)
-            .inspect_err(|_| self.integers[var as usize] = old)
+        self.parameters_changed(phase).inspect_err(|_| self.integers[var as usize] = old)
     }
 
     pub fn get_string(&self, var: Str) -> &str {
@@ -596,8 +522,7 @@ impl Model {
         let info = var.info();
         Self::check_settable(info.name, info.causality, phase)?;
         let old = std::mem::replace(&mut self.strings[var as usize], value.to_string());
-        self.parameters_changed(phase)
-            .inspect_err(|_| self.strings[var as usize] = old)
+        self.parameters_changed(phase).inspect_err(|_| self.strings[var as usize] = old)
     }
 
     /// Advances the connection over a step of length h with the inputs held.

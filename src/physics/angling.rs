@@ -39,11 +39,7 @@ pub enum AnglingMechanism {
         model: ShoulderModel,
     },
     /// 13A: a stiff stop beyond the free angle, in buff and draft.
-    Stop {
-        free_angle_rad: f64,
-        arm_m: f64,
-        stiffness_n_per_rad: f64,
-    },
+    Stop { free_angle_rad: f64, arm_m: f64, stiffness_n_per_rad: f64 },
 }
 
 /// Torque T (sign of theta) and its derivatives dT/dtheta, dT/dF at (theta, F).
@@ -64,11 +60,7 @@ impl AnglingMechanism {
         let d_buff = if force_n > 0.0 { 1.0 } else { 0.0 };
         match *self {
             AnglingMechanism::Free => AligningTorque::default(),
-            AnglingMechanism::Stop {
-                free_angle_rad,
-                arm_m,
-                stiffness_n_per_rad,
-            } => {
+            AnglingMechanism::Stop { free_angle_rad, arm_m, stiffness_n_per_rad } => {
                 if a > free_angle_rad {
                     AligningTorque {
                         torque_nm: sign * stiffness_n_per_rad * arm_m * (a - free_angle_rad),
@@ -160,13 +152,7 @@ pub struct FrictionResponse {
 impl FrictionPair {
     /// f for the gear force F, angle theta and its rate, from the committed state.
     #[inline]
-    pub fn response(
-        &self,
-        state: &FrictionState,
-        theta: f64,
-        theta_rate: f64,
-        force_n: f64,
-    ) -> FrictionResponse {
+    pub fn response(&self, state: &FrictionState, theta: f64, theta_rate: f64, force_n: f64) -> FrictionResponse {
         if force_n <= 0.0 {
             return FrictionResponse::default();
         }
@@ -184,11 +170,7 @@ impl FrictionPair {
                 FrictionResponse {
                     force_n,
                     s_star,
-                    dissipated_power_w: if !sticking && slipping_power > 0.0 {
-                        slipping_power
-                    } else {
-                        0.0
-                    },
+                    dissipated_power_w: if !sticking && slipping_power > 0.0 { slipping_power } else { 0.0 },
                     d_theta: if sticking { normal * gain } else { 0.0 },
                     d_theta_rate: 0.0,
                     d_force: self.coefficient * s_star,
@@ -196,11 +178,7 @@ impl FrictionPair {
             }
             FrictionModel::AsPrinted => {
                 let band = (v_r / self.kinetic_velocity_mps).clamp(-1.0, 1.0);
-                let in_band = if v_r.abs() < self.kinetic_velocity_mps {
-                    1.0
-                } else {
-                    0.0
-                };
+                let in_band = if v_r.abs() < self.kinetic_velocity_mps { 1.0 } else { 0.0 };
                 let force_n = normal * band;
                 FrictionResponse {
                     force_n,
@@ -216,10 +194,7 @@ impl FrictionPair {
 
     /// The state committed at the end of a step (StickSlip); AsPrinted keeps none.
     pub fn commit(&self, response: &FrictionResponse, theta: f64) -> FrictionState {
-        FrictionState {
-            s: response.s_star,
-            theta_ref_rad: theta,
-        }
+        FrictionState { s: response.s_star, theta_ref_rad: theta }
     }
 }
 
@@ -256,10 +231,7 @@ mod tests {
         let mut th = -0.5 + dth;
         while th < 0.5 {
             let t = m.torque(th, f);
-            assert!(
-                (t.torque_nm - prev).abs() <= 2e8 * 0.135 * dth * 1.01 + 1e-9,
-                "jump at {th}"
-            );
+            assert!((t.torque_nm - prev).abs() <= 2e8 * 0.135 * dth * 1.01 + 1e-9, "jump at {th}");
             assert!((t.torque_nm + m.torque(-th, f).torque_nm).abs() < 1e-6);
             prev = t.torque_nm;
             th += dth;
@@ -286,11 +258,7 @@ mod tests {
 
     #[test]
     fn stop_engages_beyond_the_free_angle_in_buff_and_draft() {
-        let m = AnglingMechanism::Stop {
-            free_angle_rad: 9f64.to_radians(),
-            arm_m: 0.135,
-            stiffness_n_per_rad: 1e8,
-        };
+        let m = AnglingMechanism::Stop { free_angle_rad: 9f64.to_radians(), arm_m: 0.135, stiffness_n_per_rad: 1e8 };
         assert_eq!(m.torque(8.9f64.to_radians(), 1e6).torque_nm, 0.0);
         let t = m.torque(-10f64.to_radians(), -1e6).torque_nm;
         assert!((t + 1e8 * 0.135 * 1f64.to_radians()).abs() < 1e-6);
@@ -333,10 +301,7 @@ mod tests {
     fn one_large_step_equals_many_small_steps_with_held_inputs() {
         let p = pair();
         let (theta, force) = (2e-4, 400e3);
-        let start = FrictionState {
-            s: 0.3,
-            theta_ref_rad: 1e-4,
-        };
+        let start = FrictionState { s: 0.3, theta_ref_rad: 1e-4 };
         let large = p.commit(&p.response(&start, theta, 0.01, force), theta);
         let mut small = start;
         for _ in 0..1000 {
@@ -347,17 +312,10 @@ mod tests {
 
     #[test]
     fn printed_friction_is_viscous_below_the_kinetic_velocity() {
-        let p = FrictionPair {
-            model: FrictionModel::AsPrinted,
-            ..pair()
-        };
+        let p = FrictionPair { model: FrictionModel::AsPrinted, ..pair() };
         let r = p.response(&FrictionState::default(), 0.0, 0.01 / 0.13, 100e3);
         assert!((r.force_n - 0.32 * 100e3 * 0.5).abs() < 1e-9);
-        assert_eq!(
-            p.response(&FrictionState::default(), 0.3, 0.0, 100e3)
-                .force_n,
-            0.0
-        );
+        assert_eq!(p.response(&FrictionState::default(), 0.3, 0.0, 100e3).force_n, 0.0);
         assert!(r.dissipated_power_w > 0.0);
     }
 }

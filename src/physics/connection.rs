@@ -31,6 +31,9 @@ pub const DEFAULT_GAP_M: f64 = 0.010;
 pub const RIGID_BAR_STIFFNESS_N_PER_M: f64 = 1e8;
 /// Rod lengths outside [0.5, 1.5] L0 are impossible geometry.
 pub const ROD_LENGTH_RANGE: (f64, f64) = (0.5, 1.5);
+/// Vertical coupler angles beyond 60 deg are impossible geometry (real couplers stay within
+/// a few degrees; near 90 deg the horizontal angle is undefined).
+pub const MAX_VERTICAL_ANGLE_RAD: f64 = std::f64::consts::FRAC_PI_3;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct ConnectionParams {
@@ -52,14 +55,8 @@ impl ConnectionParams {
             length_m: DEFAULT_LENGTH_M,
             gap_m: DEFAULT_GAP_M,
             sides: [
-                Side {
-                    system: a,
-                    pivot_m: Vector3::new(-COUPLER_BASE_M / 2.0, 0.0, 0.0),
-                },
-                Side {
-                    system: b,
-                    pivot_m: Vector3::new(COUPLER_BASE_M / 2.0, 0.0, 0.0),
-                },
+                Side { system: a, pivot_m: Vector3::new(-COUPLER_BASE_M / 2.0, 0.0, 0.0) },
+                Side { system: b, pivot_m: Vector3::new(COUPLER_BASE_M / 2.0, 0.0, 0.0) },
             ],
         }
     }
@@ -80,6 +77,7 @@ impl fmt::Display for ParamError {
 pub enum GeometryError {
     RodLength { length_m: f64, nominal_m: f64 },
     Angle { side: usize, angle_rad: f64 },
+    VerticalAngle { side: usize, angle_rad: f64 },
     NotFinite,
 }
 
@@ -94,6 +92,12 @@ impl fmt::Display for GeometryError {
             GeometryError::Angle { side, angle_rad } => write!(
                 f,
                 "impossible geometry: coupler angle on side {} is {:.3} deg, beyond +/-90 deg",
+                ["a", "b"][*side],
+                angle_rad.to_degrees()
+            ),
+            GeometryError::VerticalAngle { side, angle_rad } => write!(
+                f,
+                "impossible geometry: vertical coupler angle on side {} is {:.3} deg, beyond +/-60 deg",
                 ["a", "b"][*side],
                 angle_rad.to_degrees()
             ),
@@ -154,16 +158,10 @@ impl Connection {
     pub fn new(params: ConnectionParams) -> Result<Connection, ParamError> {
         let finite_positive = |x: f64| x.is_finite() && x > 0.0;
         if !finite_positive(params.length_m) {
-            return Err(ParamError(format!(
-                "coupler.length must be > 0, got {}",
-                params.length_m
-            )));
+            return Err(ParamError(format!("coupler.length must be > 0, got {}", params.length_m)));
         }
         if !(params.gap_m.is_finite() && params.gap_m >= 0.0 && params.gap_m < params.length_m) {
-            return Err(ParamError(format!(
-                "coupler.gap must be in [0, coupler.length), got {}",
-                params.gap_m
-            )));
+            return Err(ParamError(format!("coupler.gap must be in [0, coupler.length), got {}", params.gap_m)));
         }
         for (side, name) in params.sides.iter().zip(["a", "b"]) {
             if !side.pivot_m.iter().all(|c| c.is_finite()) {
@@ -200,33 +198,33 @@ impl Connection {
 
     fn check(&self, rod: &Rod) -> Result<(), GeometryError> {
         let l0 = self.params.length_m;
-        if !rod.length_m.is_finite() || !rod.compression_rate_mps.is_finite() {
+        // Length first: coincident pivots make the direction (and so the rates) 0/0.
+        if !rod.length_m.is_finite() {
             return Err(GeometryError::NotFinite);
         }
         if !(rod.length_m >= ROD_LENGTH_RANGE.0 * l0 && rod.length_m <= ROD_LENGTH_RANGE.1 * l0) {
-            return Err(GeometryError::RodLength {
-                length_m: rod.length_m,
-                nominal_m: l0,
-            });
+            return Err(GeometryError::RodLength { length_m: rod.length_m, nominal_m: l0 });
         }
         for side in 0..2 {
             let angle = rod.angle_rad[side];
             if !(angle.abs() <= std::f64::consts::FRAC_PI_2) {
-                return Err(GeometryError::Angle {
-                    side,
-                    angle_rad: angle,
-                });
+                return Err(GeometryError::Angle { side, angle_rad: angle });
             }
+            // A rod near vertical to a carbody has no meaningful horizontal angle.
+            let vertical = rod.vertical_angle_rad[side];
+            if !(vertical.abs() <= MAX_VERTICAL_ANGLE_RAD) {
+                return Err(GeometryError::VerticalAngle { side, angle_rad: vertical });
+            }
+        }
+        let rates = [rod.compression_rate_mps, rod.angle_rate_radps[0], rod.angle_rate_radps[1]];
+        if !rates.iter().all(|r| r.is_finite()) {
+            return Err(GeometryError::NotFinite);
         }
         Ok(())
     }
 
     /// The state at initialization: friction pairs released, referenced to the current angles.
-    pub fn initial_state(
-        &self,
-        a: &BodyState,
-        b: &BodyState,
-    ) -> Result<ConnectionState, GeometryError> {
+    pub fn initial_state(&self, a: &BodyState, b: &BodyState) -> Result<ConnectionState, GeometryError> {
         let rod = self.rod(a, b)?;
         let mut state = ConnectionState::default();
         for i in 0..2 {
@@ -237,9 +235,7 @@ impl Connection {
 
     /// Force laws on the rod: gear force, angling torques, friction (SPEC 1-2).
     fn rod_loads(&self, state: &ConnectionState, rod: &Rod) -> RodLoads {
-        let gear = self
-            .gear
-            .response(rod.compression_m, rod.compression_rate_mps);
+        let gear = self.gear.response(rod.compression_m, rod.compression_rate_mps);
         let f = gear.force_n;
         let mut loads = Loads {
             coupler_force_n: f,
@@ -257,15 +253,9 @@ impl Connection {
             let system = &self.params.sides[i].system;
             let align = system.angling.torque(rod.angle_rad[i], f).torque_nm;
             let (friction, radius) = match &system.friction {
-                Some(pair) => (
-                    pair.response(
-                        &state.friction[i],
-                        rod.angle_rad[i],
-                        rod.angle_rate_radps[i],
-                        f,
-                    ),
-                    pair.radius_m,
-                ),
+                Some(pair) => {
+                    (pair.response(&state.friction[i], rod.angle_rad[i], rod.angle_rate_radps[i], f), pair.radius_m)
+                }
                 None => (FrictionResponse::default(), 0.0),
             };
             loads.align_torque_nm[i] = align;
@@ -274,29 +264,18 @@ impl Connection {
             loads.friction[i] = friction;
             rod_torque_nm[i] = -align - radius * friction.force_n;
         }
-        RodLoads {
-            loads,
-            rod_torque_nm,
-        }
+        RodLoads { loads, rod_torque_nm }
     }
 
     /// Loads on both carbodies from their 6-DOF states (the FMU's path).
-    pub fn loads(
-        &self,
-        state: &ConnectionState,
-        a: &BodyState,
-        b: &BodyState,
-    ) -> Result<Loads, GeometryError> {
+    pub fn loads(&self, state: &ConnectionState, a: &BodyState, b: &BodyState) -> Result<Loads, GeometryError> {
         let rod = self.rod(a, b)?;
         Ok(self.loads_on_rod(state, &rod))
     }
 
     /// Loads for a rod already computed (and checked).
     pub fn loads_on_rod(&self, state: &ConnectionState, rod: &Rod) -> Loads {
-        let RodLoads {
-            mut loads,
-            rod_torque_nm,
-        } = self.rod_loads(state, rod);
+        let RodLoads { mut loads, rod_torque_nm } = self.rod_loads(state, rod);
         let n = rod.direction;
         let torque = rod.body_z[0] * rod_torque_nm[0] + rod.body_z[1] * rod_torque_nm[1];
         let shear = torque.cross(&n) / rod.length_m;
@@ -306,33 +285,23 @@ impl Connection {
         loads.force_n = [force_a, -force_a];
         for i in 0..2 {
             let arm = rod.pivot[i] - rod.origin[i];
-            loads.moment_nm[i] =
-                arm.cross(&loads.force_n[i]) - rod.body_z[i] * rod_torque_nm[i] + half_twist;
+            loads.moment_nm[i] = arm.cross(&loads.force_n[i]) - rod.body_z[i] * rod_torque_nm[i] + half_twist;
         }
         loads
     }
 
     /// The paper's planar model, SPEC 3 as written (for checking the 3-D path).
     pub fn loads_planar(&self, state: &ConnectionState, a: &PlanarBody, b: &PlanarBody) -> Loads {
-        let c = [
-            -self.params.sides[0].pivot_m.x,
-            self.params.sides[1].pivot_m.x,
-        ];
+        let c = [-self.params.sides[0].pivot_m.x, self.params.sides[1].pivot_m.x];
         let rod = rod_planar([a, b], c, self.params.length_m);
-        let RodLoads {
-            mut loads,
-            rod_torque_nm,
-        } = self.rod_loads(state, &rod);
+        let RodLoads { mut loads, rod_torque_nm } = self.rod_loads(state, &rod);
         let (nx, ny) = (rod.direction.x, rod.direction.y);
         let (tx, ty) = (-ny, nx);
         let q = -(rod_torque_nm[0] + rod_torque_nm[1]) / rod.length_m;
         let f = loads.coupler_force_n;
         let fa = (f * nx - q * tx, f * ny - q * ty);
         let cross = |r: Vector3<f64>, fx: f64, fy: f64| r.x * fy - r.y * fx;
-        loads.force_n = [
-            Vector3::new(fa.0, fa.1, 0.0),
-            Vector3::new(-fa.0, -fa.1, 0.0),
-        ];
+        loads.force_n = [Vector3::new(fa.0, fa.1, 0.0), Vector3::new(-fa.0, -fa.1, 0.0)];
         let ma = cross(rod.pivot[0] - rod.origin[0], fa.0, fa.1) - rod_torque_nm[0];
         let mb = cross(rod.pivot[1] - rod.origin[1], -fa.0, -fa.1) - rod_torque_nm[1];
         loads.moment_nm = [Vector3::new(0.0, 0.0, ma), Vector3::new(0.0, 0.0, mb)];

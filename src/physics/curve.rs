@@ -109,16 +109,9 @@ impl Curve {
         if d_last * dslope < 0.0 {
             push(last - d_last / dslope);
         }
-        let f_out = s_out
-            .iter()
-            .map(|&s| self.eval(s).min(other.eval(s)))
-            .collect();
+        let f_out = s_out.iter().map(|&s| self.eval(s).min(other.eval(s))).collect();
         let end = *s_out.last().expect("non-empty");
-        let tail = if self.eval(end + 1.0) <= other.eval(end + 1.0) {
-            self.tail_slope
-        } else {
-            other.tail_slope
-        };
+        let tail = if self.eval(end + 1.0) <= other.eval(end + 1.0) { self.tail_slope } else { other.tail_slope };
         Curve::new(s_out, f_out, tail).without_collinear_points()
     }
 
@@ -132,10 +125,7 @@ impl Curve {
                 let mut forces: Vec<f64> = a.f.iter().chain(b.f.iter()).copied().collect();
                 forces.sort_by(|p, q| p.partial_cmp(q).expect("finite forces"));
                 forces.dedup();
-                let s = forces
-                    .iter()
-                    .map(|&f| a.inverse(f) + b.inverse(f))
-                    .collect();
+                let s = forces.iter().map(|&f| a.inverse(f) + b.inverse(f)).collect();
                 let tail = 1.0 / (1.0 / a.tail_slope + 1.0 / b.tail_slope);
                 Some(Curve::new(s, forces, tail))
             }
@@ -153,11 +143,8 @@ impl Curve {
         let mut f = vec![self.f[0]];
         for k in 1..n {
             let slope_in = (self.f[k] - f[f.len() - 1]) / (self.s[k] - s[s.len() - 1]);
-            let slope_out = if k + 1 < n {
-                (self.f[k + 1] - self.f[k]) / (self.s[k + 1] - self.s[k])
-            } else {
-                self.tail_slope
-            };
+            let slope_out =
+                if k + 1 < n { (self.f[k + 1] - self.f[k]) / (self.s[k + 1] - self.s[k]) } else { self.tail_slope };
             if (slope_in - slope_out).abs() > 1e-12 * slope_in.abs().max(slope_out.abs()) {
                 s.push(self.s[k]);
                 f.push(self.f[k]);

@@ -28,11 +28,7 @@ impl DraftGear {
 
     /// U(s) = min(k_pre s, u*(s)), u* extended with k_r beyond max travel.
     pub fn loading_curve(&self) -> Curve {
-        let table = Curve::new(
-            self.travel_m.clone(),
-            self.loading_n.clone(),
-            self.rigid_impact_stiffness_n_per_m,
-        );
+        let table = Curve::new(self.travel_m.clone(), self.loading_n.clone(), self.rigid_impact_stiffness_n_per_m);
         Curve::line(self.preload_ramp_stiffness_n_per_m).min(&table)
     }
 
@@ -81,25 +77,13 @@ pub fn sat(z: f64) -> f64 {
 impl SeriesGear {
     /// `gap_m` is the total free play; `rigid_stiffness` is used only when both sides are
     /// Rigid (a stiff bar behind the slack, no hysteresis).
-    pub fn new(
-        gap_m: f64,
-        a: Option<&DraftGear>,
-        b: Option<&DraftGear>,
-        rigid_stiffness_n_per_m: f64,
-    ) -> SeriesGear {
+    pub fn new(gap_m: f64, a: Option<&DraftGear>, b: Option<&DraftGear>, rigid_stiffness_n_per_m: f64) -> SeriesGear {
         let side = |g: Option<&DraftGear>| g.map(|g| (g.loading_curve(), g.unloading_curve()));
         let sides = [side(a), side(b)];
-        let loading = Curve::series(
-            sides[0].as_ref().map(|c| &c.0),
-            sides[1].as_ref().map(|c| &c.0),
-        );
-        let unloading = Curve::series(
-            sides[0].as_ref().map(|c| &c.1),
-            sides[1].as_ref().map(|c| &c.1),
-        );
+        let loading = Curve::series(sides[0].as_ref().map(|c| &c.0), sides[1].as_ref().map(|c| &c.0));
+        let unloading = Curve::series(sides[0].as_ref().map(|c| &c.1), sides[1].as_ref().map(|c| &c.1));
         let bar = Curve::line(rigid_stiffness_n_per_m);
-        let shift =
-            a.map_or(0.0, |g| g.shift_velocity_mps) + b.map_or(0.0, |g| g.shift_velocity_mps);
+        let shift = a.map_or(0.0, |g| g.shift_velocity_mps) + b.map_or(0.0, |g| g.shift_velocity_mps);
         SeriesGear {
             half_gap_m: gap_m / 2.0,
             // Both Rigid: no band; any positive e keeps the formula finite.
@@ -185,11 +169,7 @@ mod tests {
         if x.abs() <= half {
             return (0.0, 0.0);
         }
-        let (s, w, sigma) = if x > half {
-            ((x - half) / n, v / n, 1.0)
-        } else {
-            ((-x - half) / n, -v / n, -1.0)
-        };
+        let (s, w, sigma) = if x > half { ((x - half) / n, v / n, 1.0) } else { ((-x - half) / n, -v / n, -1.0) };
         let interp = |t: &[f64], y: &[f64], s: f64| {
             let k = t.iter().rposition(|&tk| tk <= s).unwrap().min(t.len() - 2);
             y[k] + (y[k + 1] - y[k]) * (s - t[k]) / (t[k + 1] - t[k])
@@ -199,10 +179,7 @@ mod tests {
         let umax = *g.loading_n.last().unwrap();
         let lmax = *g.unloading_n.last().unwrap();
         let (us, ls) = if s <= smax {
-            (
-                interp(&g.travel_m, &g.loading_n, s),
-                interp(&g.travel_m, &g.unloading_n, s),
-            )
+            (interp(&g.travel_m, &g.loading_n, s), interp(&g.travel_m, &g.unloading_n, s))
         } else {
             let us = umax + kr * (s - smax);
             (us, us.min(lmax + 2.0 * kr * (s - smax)))
@@ -240,38 +217,22 @@ mod tests {
     fn continuity_across_every_edge() {
         // Fine sweeps in x at fixed v, and in v at fixed x; the largest step change is bounded
         // by the local slope times the step (plus the slope change across a kink).
-        for sg in [
-            series("DFC_E100", Some("DFC_E100")),
-            series("QKX100_13A", None),
-            series("DFC_E100", Some("QKX100_13A")),
-        ] {
+        for sg in
+            [series("DFC_E100", Some("DFC_E100")), series("QKX100_13A", None), series("DFC_E100", Some("QKX100_13A"))]
+        {
             let g = sg.half_gap_m();
             let smax = sg.max_travel_m();
             let dx = 1e-7;
-            for &x0 in &[
-                g,
-                g + 1e-4,
-                g + smax,
-                g + smax + 0.0175,
-                -g,
-                -g - 1e-4,
-                -g - smax,
-            ] {
+            for &x0 in &[g, g + 1e-4, g + smax, g + smax + 0.0175, -g, -g - 1e-4, -g - smax] {
                 for &v in &[-0.2, -0.05, 0.0, 0.05, 0.2] {
                     let mut prev = sg.response(x0 - 2000.0 * dx, v).force_n;
                     for k in -1999..=2000 {
                         let x = x0 + k as f64 * dx;
                         let r = sg.response(x, v);
-                        let bound = (sg.response(x - dx, v).stiffness_n_per_m.abs()
-                            + r.stiffness_n_per_m.abs())
-                            * dx
-                            * 1.01
-                            + 1e-6;
-                        assert!(
-                            (r.force_n - prev).abs() <= bound,
-                            "jump at x={x} v={v}: {} vs {prev}",
-                            r.force_n
-                        );
+                        let bound =
+                            (sg.response(x - dx, v).stiffness_n_per_m.abs() + r.stiffness_n_per_m.abs()) * dx * 1.01
+                                + 1e-6;
+                        assert!((r.force_n - prev).abs() <= bound, "jump at x={x} v={v}: {} vs {prev}", r.force_n);
                         prev = r.force_n;
                     }
                 }
@@ -284,16 +245,8 @@ mod tests {
                 while -0.3 + k as f64 * dv <= 0.3 {
                     let v = -0.3 + k as f64 * dv;
                     let r = sg.response(x, v);
-                    let bound = r
-                        .damping_n_s_per_m
-                        .max(sg.response(x, v - dv).damping_n_s_per_m)
-                        * dv
-                        * 1.01
-                        + 1e-6;
-                    assert!(
-                        (r.force_n - prev).abs() <= bound,
-                        "jump in v at x={x} v={v}"
-                    );
+                    let bound = r.damping_n_s_per_m.max(sg.response(x, v - dv).damping_n_s_per_m) * dv * 1.01 + 1e-6;
+                    assert!((r.force_n - prev).abs() <= bound, "jump in v at x={x} v={v}");
                     prev = r.force_n;
                     k += 1;
                 }
@@ -304,11 +257,9 @@ mod tests {
     #[test]
     fn passivity_at_random_points_and_over_random_cycles() {
         let mut rng = crate::physics::test_rng::Rng::new(7);
-        for sg in [
-            series("DFC_E100", Some("DFC_E100")),
-            series("QKX100_13A", None),
-            series("DFC_E100", Some("QKX100_13A")),
-        ] {
+        for sg in
+            [series("DFC_E100", Some("DFC_E100")), series("QKX100_13A", None), series("DFC_E100", Some("QKX100_13A"))]
+        {
             for _ in 0..20_000 {
                 let x = rng.uniform(-0.3, 0.3);
                 let v = rng.uniform(-1.0, 1.0);
@@ -348,11 +299,7 @@ mod tests {
             let (mut loading_work, mut dissipated) = (0.0, 0.0);
             for dir in [1.0, -1.0] {
                 for k in 0..n {
-                    let x = if dir > 0.0 {
-                        (k as f64 + 0.5) * dx
-                    } else {
-                        xmax - (k as f64 + 0.5) * dx
-                    };
+                    let x = if dir > 0.0 { (k as f64 + 0.5) * dx } else { xmax - (k as f64 + 0.5) * dx };
                     let r = sg.response(x, dir * speed);
                     if dir > 0.0 {
                         loading_work += r.force_n * dx;
@@ -361,10 +308,7 @@ mod tests {
                 }
             }
             let ratio = dissipated / loading_work;
-            assert!(
-                (ratio - expected).abs() <= 0.005 * expected,
-                "{name}: {ratio}"
-            );
+            assert!((ratio - expected).abs() <= 0.005 * expected, "{name}: {ratio}");
         }
     }
 
@@ -399,16 +343,8 @@ mod tests {
             let h = 1e-8;
             let kx = (sg.response(x + h, v).force_n - sg.response(x - h, v).force_n) / (2.0 * h);
             let cv = (sg.response(x, v + h).force_n - sg.response(x, v - h).force_n) / (2.0 * h);
-            assert!(
-                (kx - r.stiffness_n_per_m).abs() <= 1e-5 * kx.abs().max(1.0),
-                "{kx} {}",
-                r.stiffness_n_per_m
-            );
-            assert!(
-                (cv - r.damping_n_s_per_m).abs() <= 1e-5 * cv.abs().max(1.0),
-                "{cv} {}",
-                r.damping_n_s_per_m
-            );
+            assert!((kx - r.stiffness_n_per_m).abs() <= 1e-5 * kx.abs().max(1.0), "{kx} {}", r.stiffness_n_per_m);
+            assert!((cv - r.damping_n_s_per_m).abs() <= 1e-5 * cv.abs().max(1.0), "{cv} {}", r.damping_n_s_per_m);
         }
     }
 }

@@ -174,12 +174,7 @@ mod tests {
 
     #[test]
     fn rotation_is_z_y_x() {
-        let b = BodyState {
-            roll: 0.1,
-            pitch: 0.2,
-            yaw: 0.3,
-            ..Default::default()
-        };
+        let b = BodyState { roll: 0.1, pitch: 0.2, yaw: 0.3, ..Default::default() };
         let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), 0.3);
         let ry = Rotation3::from_axis_angle(&Vector3::y_axis(), 0.2);
         let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), 0.1);

@@ -11,9 +11,7 @@ pub mod stability;
 pub mod test_rng;
 
 pub use angling::{AnglingMechanism, FrictionModel, FrictionPair, FrictionState, ShoulderModel};
-pub use connection::{
-    Connection, ConnectionParams, ConnectionState, GeometryError, Loads, ParamError, Side,
-};
+pub use connection::{Connection, ConnectionParams, ConnectionState, GeometryError, Loads, ParamError, Side};
 pub use draft_gear::{DraftGear, SeriesGear};
 pub use kinematics::{BodyState, PlanarBody};
 pub use presets::{Preset, PresetError};

@@ -48,23 +48,17 @@ impl std::error::Error for PresetError {}
 impl Preset {
     /// A built-in preset by name (DFC_E100, QKX100_13A, Rigid).
     pub fn builtin(name: &str) -> Result<Preset, PresetError> {
-        let idx = BUILTIN_NAMES
-            .iter()
-            .position(|&n| n == name)
-            .ok_or_else(|| PresetError {
-                file: "(built-in presets)".into(),
-                field: "name".into(),
-                reason: format!("unknown system `{name}`; expected one of {BUILTIN_NAMES:?}"),
-            })?;
+        let idx = BUILTIN_NAMES.iter().position(|&n| n == name).ok_or_else(|| PresetError {
+            file: "(built-in presets)".into(),
+            field: "name".into(),
+            reason: format!("unknown system `{name}`; expected one of {BUILTIN_NAMES:?}"),
+        })?;
         Preset::from_json(&format!("{name}.json"), BUILTIN_FILES[idx])
     }
 
     /// The text of a built-in preset file (for packaging into the FMU's resources).
     pub fn builtin_file(name: &str) -> Option<&'static str> {
-        BUILTIN_NAMES
-            .iter()
-            .position(|&n| n == name)
-            .map(|i| BUILTIN_FILES[i])
+        BUILTIN_NAMES.iter().position(|&n| n == name).map(|i| BUILTIN_FILES[i])
     }
 
     /// Reads a preset from a file on disk.
@@ -87,17 +81,7 @@ impl Preset {
         })?;
         let r = Reader { file };
         let obj = r.object(&root, "(document)")?;
-        r.only_fields(
-            obj,
-            "",
-            &[
-                "name",
-                "description",
-                "draftGear",
-                "angling",
-                "frictionPair",
-            ],
-        )?;
+        r.only_fields(obj, "", &["name", "description", "draftGear", "angling", "frictionPair"])?;
         let name = match obj.get("name") {
             Some(Value::String(s)) if !s.is_empty() => s.clone(),
             _ => return Err(r.err("name", "missing or not a non-empty string")),
@@ -107,20 +91,12 @@ impl Preset {
             Some(Value::Null) => None,
             Some(v) => Some(r.draft_gear(v)?),
         };
-        let angling = r.angling(
-            obj.get("angling")
-                .ok_or_else(|| r.err("angling", "missing"))?,
-        )?;
+        let angling = r.angling(obj.get("angling").ok_or_else(|| r.err("angling", "missing"))?)?;
         let friction = match obj.get("frictionPair") {
             None | Some(Value::Null) => None,
             Some(v) => Some(r.friction(v)?),
         };
-        Ok(Preset {
-            name,
-            draft_gear,
-            angling,
-            friction,
-        })
+        Ok(Preset { name, draft_gear, angling, friction })
     }
 }
 
@@ -130,57 +106,32 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn err(&self, field: &str, reason: impl Into<String>) -> PresetError {
-        PresetError {
-            file: self.file.into(),
-            field: field.into(),
-            reason: reason.into(),
-        }
+        PresetError { file: self.file.into(), field: field.into(), reason: reason.into() }
     }
 
     fn object<'v>(&self, v: &'v Value, field: &str) -> Result<&'v Map<String, Value>, PresetError> {
-        v.as_object()
-            .ok_or_else(|| self.err(field, "must be a JSON object"))
+        v.as_object().ok_or_else(|| self.err(field, "must be a JSON object"))
     }
 
     /// Unknown fields are refused: a misspelt name would otherwise be silently ignored.
-    fn only_fields(
-        &self,
-        obj: &Map<String, Value>,
-        prefix: &str,
-        known: &[&str],
-    ) -> Result<(), PresetError> {
+    fn only_fields(&self, obj: &Map<String, Value>, prefix: &str, known: &[&str]) -> Result<(), PresetError> {
         match obj.keys().find(|k| !known.contains(&k.as_str())) {
-            Some(k) => Err(self.err(
-                &format!("{prefix}{k}"),
-                format!("unknown field; expected one of {known:?}"),
-            )),
+            Some(k) => Err(self.err(&format!("{prefix}{k}"), format!("unknown field; expected one of {known:?}"))),
             None => Ok(()),
         }
     }
 
-    fn number(
-        &self,
-        obj: &Map<String, Value>,
-        prefix: &str,
-        key: &str,
-    ) -> Result<f64, PresetError> {
+    fn number(&self, obj: &Map<String, Value>, prefix: &str, key: &str) -> Result<f64, PresetError> {
         let field = format!("{prefix}{key}");
         let v = obj.get(key).ok_or_else(|| self.err(&field, "missing"))?;
-        let x = v
-            .as_f64()
-            .ok_or_else(|| self.err(&field, "must be a number"))?;
+        let x = v.as_f64().ok_or_else(|| self.err(&field, "must be a number"))?;
         if !x.is_finite() {
             return Err(self.err(&field, "must be finite"));
         }
         Ok(x)
     }
 
-    fn positive(
-        &self,
-        obj: &Map<String, Value>,
-        prefix: &str,
-        key: &str,
-    ) -> Result<f64, PresetError> {
+    fn positive(&self, obj: &Map<String, Value>, prefix: &str, key: &str) -> Result<f64, PresetError> {
         let x = self.number(obj, prefix, key)?;
         if x > 0.0 {
             Ok(x)
@@ -189,12 +140,7 @@ impl Reader<'_> {
         }
     }
 
-    fn array(
-        &self,
-        obj: &Map<String, Value>,
-        prefix: &str,
-        key: &str,
-    ) -> Result<Vec<f64>, PresetError> {
+    fn array(&self, obj: &Map<String, Value>, prefix: &str, key: &str) -> Result<Vec<f64>, PresetError> {
         let field = format!("{prefix}{key}");
         let arr = obj
             .get(key)
@@ -244,10 +190,7 @@ impl Reader<'_> {
             return Err(self.err("draftGear.travel_mm", "needs at least two points"));
         }
         if travel[0] != 0.0 {
-            return Err(self.err(
-                "draftGear.travel_mm[0]",
-                format!("must be 0 (the preload point), got {}", travel[0]),
-            ));
+            return Err(self.err("draftGear.travel_mm[0]", format!("must be 0 (the preload point), got {}", travel[0])));
         }
         if let Some(i) = travel.iter().position(|&s| s < 0.0) {
             return Err(self.err(&format!("draftGear.travel_mm[{i}]"), "negative travel"));
@@ -256,10 +199,7 @@ impl Reader<'_> {
         for (key, table) in [("loading_kN", &loading), ("unloading_kN", &unloading)] {
             let field = format!("draftGear.{key}");
             if table.len() != travel.len() {
-                return Err(self.err(
-                    &field,
-                    format!("has {} points, travel_mm has {}", table.len(), travel.len()),
-                ));
+                return Err(self.err(&field, format!("has {} points, travel_mm has {}", table.len(), travel.len())));
             }
             if let Some(i) = table.iter().position(|&f| f < 0.0) {
                 return Err(self.err(&format!("{field}[{i}]"), "negative force"));
@@ -269,10 +209,7 @@ impl Reader<'_> {
         if let Some(i) = (0..travel.len()).find(|&i| loading[i] < unloading[i]) {
             return Err(self.err(
                 &format!("draftGear.unloading_kN[{i}]"),
-                format!(
-                    "unloading {} kN exceeds loading {} kN (u < l)",
-                    unloading[i], loading[i]
-                ),
+                format!("unloading {} kN exceeds loading {} kN (u < l)", unloading[i], loading[i]),
             ));
         }
         Ok(DraftGear {
@@ -280,31 +217,15 @@ impl Reader<'_> {
             loading_n: loading.iter().map(|f| f * 1e3).collect(),
             unloading_n: unloading.iter().map(|f| f * 1e3).collect(),
             shift_velocity_mps: self.positive(obj, p, "shiftVelocity_mps")?,
-            rigid_impact_stiffness_n_per_m: self.positive(
-                obj,
-                p,
-                "rigidImpactStiffness_N_per_m",
-            )?,
-            preload_ramp_stiffness_n_per_m: self.positive(
-                obj,
-                p,
-                "preloadRampStiffness_N_per_m",
-            )?,
+            rigid_impact_stiffness_n_per_m: self.positive(obj, p, "rigidImpactStiffness_N_per_m")?,
+            preload_ramp_stiffness_n_per_m: self.positive(obj, p, "preloadRampStiffness_N_per_m")?,
         })
     }
 
-    fn angle_deg(
-        &self,
-        obj: &Map<String, Value>,
-        prefix: &str,
-        key: &str,
-    ) -> Result<f64, PresetError> {
+    fn angle_deg(&self, obj: &Map<String, Value>, prefix: &str, key: &str) -> Result<f64, PresetError> {
         let x = self.number(obj, prefix, key)?;
         if !(0.0..90.0).contains(&x) {
-            return Err(self.err(
-                &format!("{prefix}{key}"),
-                format!("must be in [0, 90) deg, got {x}"),
-            ));
+            return Err(self.err(&format!("{prefix}{key}"), format!("must be in [0, 90) deg, got {x}")));
         }
         Ok(x.to_radians())
     }
@@ -312,29 +233,17 @@ impl Reader<'_> {
     fn angling(&self, v: &Value) -> Result<AnglingMechanism, PresetError> {
         let p = "angling.";
         let obj = self.object(v, "angling")?;
-        let kind = obj.get("type").and_then(Value::as_str).ok_or_else(|| {
-            self.err(
-                "angling.type",
-                "missing; one of \"Free\", \"AligningShoulder\", \"Stop\"",
-            )
-        })?;
+        let kind = obj
+            .get("type")
+            .and_then(Value::as_str)
+            .ok_or_else(|| self.err("angling.type", "missing; one of \"Free\", \"AligningShoulder\", \"Stop\""))?;
         match kind {
             "Free" => {
                 self.only_fields(obj, p, &["type"])?;
                 Ok(AnglingMechanism::Free)
             }
             "AligningShoulder" => {
-                self.only_fields(
-                    obj,
-                    p,
-                    &[
-                        "type",
-                        "freeAngle_deg",
-                        "maxAngle_deg",
-                        "arm_m",
-                        "stiffness_N_per_rad",
-                    ],
-                )?;
+                self.only_fields(obj, p, &["type", "freeAngle_deg", "maxAngle_deg", "arm_m", "stiffness_N_per_rad"])?;
                 let free = self.angle_deg(obj, p, "freeAngle_deg")?;
                 let max = self.angle_deg(obj, p, "maxAngle_deg")?;
                 if max <= free {
@@ -349,37 +258,23 @@ impl Reader<'_> {
                 })
             }
             "Stop" => {
-                self.only_fields(
-                    obj,
-                    p,
-                    &["type", "freeAngle_deg", "arm_m", "stiffness_N_per_rad"],
-                )?;
+                self.only_fields(obj, p, &["type", "freeAngle_deg", "arm_m", "stiffness_N_per_rad"])?;
                 Ok(AnglingMechanism::Stop {
                     free_angle_rad: self.angle_deg(obj, p, "freeAngle_deg")?,
                     arm_m: self.positive(obj, p, "arm_m")?,
                     stiffness_n_per_rad: self.positive(obj, p, "stiffness_N_per_rad")?,
                 })
             }
-            other => Err(self.err(
-                "angling.type",
-                format!("unknown type `{other}`; one of Free, AligningShoulder, Stop"),
-            )),
+            other => {
+                Err(self.err("angling.type", format!("unknown type `{other}`; one of Free, AligningShoulder, Stop")))
+            }
         }
     }
 
     fn friction(&self, v: &Value) -> Result<FrictionPair, PresetError> {
         let p = "frictionPair.";
         let obj = self.object(v, "frictionPair")?;
-        self.only_fields(
-            obj,
-            p,
-            &[
-                "coefficient",
-                "radius_m",
-                "stickDisplacement_m",
-                "kineticVelocity_mps",
-            ],
-        )?;
+        self.only_fields(obj, p, &["coefficient", "radius_m", "stickDisplacement_m", "kineticVelocity_mps"])?;
         let coefficient = self.number(obj, p, "coefficient")?;
         if coefficient < 0.0 {
             return Err(self.err("frictionPair.coefficient", "must be >= 0"));
@@ -406,21 +301,14 @@ mod tests {
         assert!((g.max_travel_m() - 0.110).abs() < 1e-15);
         assert_eq!(*g.loading_n.last().unwrap(), 2500e3);
         assert_eq!(g.shift_velocity_mps, 0.1);
-        assert!(
-            matches!(dfc.angling, AnglingMechanism::AligningShoulder { arm_m, .. } if arm_m == 0.135)
-        );
+        assert!(matches!(dfc.angling, AnglingMechanism::AligningShoulder { arm_m, .. } if arm_m == 0.135));
         assert!(dfc.friction.is_none());
         let qkx = Preset::builtin("QKX100_13A").unwrap();
         assert_eq!(qkx.draft_gear.as_ref().unwrap().loading_n[0], 150e3);
         assert!((qkx.draft_gear.as_ref().unwrap().max_travel_m() - 0.083).abs() < 1e-15);
         let f = qkx.friction.unwrap();
         assert_eq!(
-            (
-                f.coefficient,
-                f.radius_m,
-                f.stick_displacement_m,
-                f.kinetic_velocity_mps
-            ),
+            (f.coefficient, f.radius_m, f.stick_displacement_m, f.kinetic_velocity_mps),
             (0.32, 0.13, 1e-4, 0.02)
         );
         assert!(
@@ -429,16 +317,12 @@ mod tests {
         let rigid = Preset::builtin("Rigid").unwrap();
         assert!(rigid.draft_gear.is_none());
         assert_eq!(rigid.angling, AnglingMechanism::Free);
-        assert!(Preset::builtin("nope")
-            .unwrap_err()
-            .reason
-            .contains("unknown system"));
+        assert!(Preset::builtin("nope").unwrap_err().reason.contains("unknown system"));
     }
 
     /// Builds a broken copy of the QKX file by editing its JSON value.
     fn broken(edit: impl FnOnce(&mut Value)) -> PresetError {
-        let mut v: Value =
-            serde_json::from_str(Preset::builtin_file("QKX100_13A").unwrap()).unwrap();
+        let mut v: Value = serde_json::from_str(Preset::builtin_file("QKX100_13A").unwrap()).unwrap();
         edit(&mut v);
         Preset::from_json("user.json", &v.to_string()).unwrap_err()
     }
@@ -621,10 +505,7 @@ mod tests {
         assert_eq!(e.field, "angling.maxAngle_deg");
         // NaN is not JSON; the parser's message is kept.
         let e = Preset::from_json("nan.json", r#"{"name": NaN}"#).unwrap_err();
-        assert_eq!(
-            (e.file.as_str(), e.field.as_str()),
-            ("nan.json", "(document)")
-        );
+        assert_eq!((e.file.as_str(), e.field.as_str()), ("nan.json", "(document)"));
         assert!(e.reason.contains("NaN"));
         let e = Preset::from_file(std::path::Path::new("/nonexistent/x.json")).unwrap_err();
         assert!(e.reason.contains("cannot read"));

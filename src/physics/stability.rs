@@ -42,8 +42,7 @@ impl StabilityInputs {
 
     /// Eq. 12: K = 4 k1 k2 / (k1 + k2), per bogie [N/m].
     pub fn bogie_stiffness_n_per_m(&self) -> f64 {
-        self.units_per_bogie * self.k1_n_per_m * self.k2_n_per_m
-            / (self.k1_n_per_m + self.k2_n_per_m)
+        self.units_per_bogie * self.k1_n_per_m * self.k2_n_per_m / (self.k1_n_per_m + self.k2_n_per_m)
     }
 
     /// Eq. 9: carbody yaw at the secondary stops, phi = delta / (B'/2).
@@ -53,8 +52,7 @@ impl StabilityInputs {
 
     /// Eq. 10: coupler angle theta = asin(C delta / (B' G)) + phi.
     pub fn coupler_angle_rad(&self) -> f64 {
-        (self.coupler_base_m * self.secondary_gap_m / (self.bogie_base_m * self.coupler_length_m))
-            .asin()
+        (self.coupler_base_m * self.secondary_gap_m / (self.bogie_base_m * self.coupler_length_m)).asin()
             + self.yaw_rad()
     }
 
@@ -79,12 +77,7 @@ impl StabilityInputs {
 
     /// Eq. 11 with B'G read as B'^2 G [N].
     pub fn eq11_corrected_n(&self) -> f64 {
-        let (d, b, c, g) = (
-            self.secondary_gap_m,
-            self.bogie_base_m,
-            self.coupler_base_m,
-            self.coupler_length_m,
-        );
+        let (d, b, c, g) = (self.secondary_gap_m, self.bogie_base_m, self.coupler_base_m, self.coupler_length_m);
         self.factor_n() * (b * b * g - 2.0 * d * d * c) / (b * (d * c + 2.0 * d * g))
     }
 
@@ -102,21 +95,9 @@ mod tests {
     fn printed_and_corrected_readings() {
         let p = StabilityInputs::paper();
         assert!((p.bogie_stiffness_n_per_m() - 1.00395e6).abs() < 5.0);
-        assert!(
-            (p.eq7_as_printed_n() - 214.5e3).abs() < 100.0,
-            "{}",
-            p.eq7_as_printed_n()
-        );
-        assert!(
-            (p.eq11_corrected_n() - 409.45e3).abs() < 100.0,
-            "{}",
-            p.eq11_corrected_n()
-        );
-        assert!(
-            (p.eq7_corrected_n() - 409.67e3).abs() < 100.0,
-            "{}",
-            p.eq7_corrected_n()
-        );
+        assert!((p.eq7_as_printed_n() - 214.5e3).abs() < 100.0, "{}", p.eq7_as_printed_n());
+        assert!((p.eq11_corrected_n() - 409.45e3).abs() < 100.0, "{}", p.eq11_corrected_n());
+        assert!((p.eq7_corrected_n() - 409.67e3).abs() < 100.0, "{}", p.eq7_corrected_n());
         assert_eq!(p.stabilising_ability_n(), p.eq7_corrected_n());
         // Within 0.5 % of the paper's 410.97 kN; the printed Eq. 7 is not.
         assert!((p.stabilising_ability_n() / 410.97e3 - 1.0).abs() < 0.005);

@@ -1,1 +1,734 @@
+//! Connection-level physics tests (SPEC 1-3): mechanics of the load assembly at random 3-D
+//! states, rates against finite differences, the 3-D path against the paper's planar path,
+//! invariance under rigid motions, the paper's Fig. 4 impact, stick-slip through the
+//! connection, and the geometry errors.
 
+use super::connection::{COUPLER_BASE_M, DEFAULT_GAP_M, DEFAULT_LENGTH_M};
+use super::test_rng::Rng;
+use super::*;
+use nalgebra::{Rotation3, Vector3};
+
+// ---------------------------------------------------------------------------------------
+// Helpers
+// ---------------------------------------------------------------------------------------
+
+/// The four connection kinds of the property tests, side a then side b.
+const KINDS: [(&str, &str); 4] =
+    [("DFC_E100", "DFC_E100"), ("QKX100_13A", "QKX100_13A"), ("DFC_E100", "QKX100_13A"), ("QKX100_13A", "Rigid")];
+
+fn preset(name: &str) -> Preset {
+    Preset::builtin(name).unwrap()
+}
+
+fn connection(a: &str, b: &str) -> Connection {
+    Connection::new(ConnectionParams::new(preset(a), preset(b))).unwrap()
+}
+
+/// A preset with the given shoulder and friction laws (where the system has them).
+fn preset_with_models(name: &str, shoulder: ShoulderModel, friction: FrictionModel) -> Preset {
+    let mut p = preset(name);
+    if let AnglingMechanism::AligningShoulder { model, .. } = &mut p.angling {
+        *model = shoulder;
+    }
+    if let Some(pair) = &mut p.friction {
+        pair.model = friction;
+    }
+    p
+}
+
+/// |x - y| <= tol * max(|x|, |y|, scale).
+fn close(x: f64, y: f64, scale: f64, tol: f64) -> bool {
+    (x - y).abs() <= tol * x.abs().max(y.abs()).max(scale)
+}
+
+fn rotation(b: &BodyState) -> Rotation3<f64> {
+    Rotation3::from_euler_angles(b.roll, b.pitch, b.yaw)
+}
+
+/// Sets the attitude of `b` from a rotation (Z-Y-X Euler angles, nalgebra's convention).
+fn set_rotation(b: &mut BodyState, r: &Rotation3<f64>) {
+    let (roll, pitch, yaw) = r.euler_angles();
+    b.roll = roll;
+    b.pitch = pitch;
+    b.yaw = yaw;
+}
+
+/// The scene moved rigidly: x -> q x + t for positions, q for attitudes and rates.
+fn moved(b: &BodyState, q: &Rotation3<f64>, t: &Vector3<f64>) -> BodyState {
+    let mut m = BodyState {
+        position: q * b.position + t,
+        velocity: q * b.velocity,
+        angular_velocity: q * b.angular_velocity,
+        ..*b
+    };
+    set_rotation(&mut m, &(q * rotation(b)));
+    m
+}
+
+/// Body state after time `t` of motion at constant velocity and constant world angular
+/// velocity: O(t) = O + v t, R(t) = exp([w] t) R.
+fn advanced(b: &BodyState, t: f64) -> BodyState {
+    let mut m = BodyState { position: b.position + b.velocity * t, ..*b };
+    set_rotation(&mut m, &(Rotation3::new(b.angular_velocity * t) * rotation(b)));
+    m
+}
+
+/// The straight, slack-centred pair: a at the origin, b at x = -(C + L0).
+fn straight_pair() -> (BodyState, BodyState) {
+    let a = BodyState::default();
+    let b = BodyState { position: Vector3::new(-(COUPLER_BASE_M + DEFAULT_LENGTH_M), 0.0, 0.0), ..Default::default() };
+    (a, b)
+}
+
+/// How random states are drawn.
+#[derive(Clone, Copy)]
+struct Draw {
+    /// Roll/pitch, z, vz, wx, wy all zero.
+    planar: bool,
+    /// Largest yaw of each body [rad] (the rod angle is about 5 times the yaw).
+    yaw_amp: f64,
+    /// Range of the compression x the state is set to [m].
+    compression: (f64, f64),
+}
+
+const WIDE: Draw = Draw { planar: false, yaw_amp: 0.045, compression: (-0.12, 0.12) };
+
+/// A random state near the straight, slack-centred pair: positions perturbed by a few cm
+/// (z by a few mm), small attitudes, random velocities; then body b is shifted along the rod
+/// to give a compression drawn from `draw.compression` (shifting along n keeps the angles).
+fn random_pair(rng: &mut Rng, conn: &Connection, draw: Draw) -> (BodyState, BodyState) {
+    let (mut a, mut b) = straight_pair();
+    let small = |rng: &mut Rng, amp: f64| rng.uniform(-amp, amp);
+    for body in [&mut a, &mut b] {
+        body.position += Vector3::new(small(rng, 0.05), small(rng, 0.05), small(rng, 0.005));
+        body.yaw = small(rng, draw.yaw_amp);
+        body.roll = small(rng, 0.05);
+        body.pitch = small(rng, 0.05);
+        body.velocity = Vector3::new(small(rng, 0.5), small(rng, 0.3), small(rng, 0.05));
+        body.angular_velocity = Vector3::new(small(rng, 0.05), small(rng, 0.05), small(rng, 0.08));
+        if draw.planar {
+            body.position.z = 0.0;
+            body.roll = 0.0;
+            body.pitch = 0.0;
+            body.velocity.z = 0.0;
+            body.angular_velocity.x = 0.0;
+            body.angular_velocity.y = 0.0;
+        }
+    }
+    let rod = conn.rod(&a, &b).unwrap();
+    let x = rng.uniform(draw.compression.0, draw.compression.1);
+    let target = conn.params().length_m - x;
+    b.position += rod.direction * (rod.length_m - target);
+    (a, b)
+}
+
+/// A friction state near the current angles, so that some pairs stick and some slip.
+fn random_friction(rng: &mut Rng, rod: &kinematics::Rod) -> ConnectionState {
+    let stick_angle = 1e-4 / 0.13;
+    let mut state = ConnectionState::default();
+    for i in 0..2 {
+        state.friction[i] = FrictionState {
+            s: rng.uniform(-0.99, 0.99),
+            theta_ref_rad: rod.angle_rad[i] + rng.uniform(-2.0, 2.0) * stick_angle,
+        };
+    }
+    state
+}
+
+// ---------------------------------------------------------------------------------------
+// 5. Impact (paper Fig. 4)
+// ---------------------------------------------------------------------------------------
+
+/// What an impact run measures.
+#[derive(Clone, Debug)]
+pub(crate) struct Impact {
+    /// Largest gear force [N].
+    pub peak_force_n: f64,
+    /// Largest compression beyond the slack edge, max x - g [m].
+    pub max_travel_beyond_slack_m: f64,
+    /// Initial minus final kinetic energy [J].
+    pub absorbed_energy_j: f64,
+    /// Integral of the gears' dissipated power over the run [J].
+    pub dissipated_energy_j: f64,
+    /// Speed when the mass leaves contact [m/s].
+    pub rebound_speed_mps: f64,
+    /// (x, F) at every step.
+    pub trace: Vec<(f64, f64)>,
+}
+
+/// A mass running into a rigid stop through `gear`: m x'' = -F(x, x'), x(0) = 0 (slack
+/// centre), x'(0) = speed. Classical RK4 with step `dt`, the dissipated energy integrated
+/// as a third state, until the mass is back at the slack edge moving away (x <= g, v < 0).
+pub(crate) fn impact(gear: &SeriesGear, mass_kg: f64, speed_mps: f64, dt: f64) -> Impact {
+    let g = gear.half_gap_m();
+    let rhs = |x: f64, v: f64| {
+        let r = gear.response(x, v);
+        (v, -r.force_n / mass_kg, r.dissipated_power_w)
+    };
+    let (mut x, mut v, mut e) = (0.0f64, speed_mps, 0.0f64);
+    let mut peak_force: f64 = 0.0;
+    let mut max_x: f64 = 0.0;
+    let mut trace = Vec::new();
+    let mut contact = false;
+    let max_steps = (20.0 / dt) as usize;
+    for _ in 0..max_steps {
+        let k1 = rhs(x, v);
+        let k2 = rhs(x + 0.5 * dt * k1.0, v + 0.5 * dt * k1.1);
+        let k3 = rhs(x + 0.5 * dt * k2.0, v + 0.5 * dt * k2.1);
+        let k4 = rhs(x + dt * k3.0, v + dt * k3.1);
+        x += dt / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+        v += dt / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+        e += dt / 6.0 * (k1.2 + 2.0 * k2.2 + 2.0 * k3.2 + k4.2);
+        let f = gear.response(x, v).force_n;
+        peak_force = peak_force.max(f);
+        max_x = max_x.max(x);
+        trace.push((x, f));
+        contact |= x > g;
+        if contact && x <= g && v < 0.0 {
+            break;
+        }
+    }
+    assert!(contact && x <= g && v < 0.0, "the mass did not rebound");
+    Impact {
+        peak_force_n: peak_force,
+        max_travel_beyond_slack_m: max_x - g,
+        absorbed_energy_j: 0.5 * mass_kg * (speed_mps * speed_mps - v * v),
+        dissipated_energy_j: e,
+        rebound_speed_mps: -v,
+        trace,
+    }
+}
+
+/// The paper's Fig. 4 set-up at 4 km/h: the figures of the issue, within 1 %.
+#[test]
+fn impact_at_4_kmh_reproduces_the_expected_figures() {
+    // (system, peak force N, max travel beyond slack m, absorbed J, rebound m/s)
+    let expected = [("QKX100_13A", 1901e3, 65.7e-3, 43.06e3, 0.611), ("DFC_E100", 1763e3, 92.05e-3, 49.19e3, 0.501)];
+    let (mass, speed, dt) = (100e3, 4.0 / 3.6, 1e-6);
+    for (name, peak, travel, absorbed, rebound) in expected {
+        let conn = connection(name, "Rigid");
+        let r = impact(conn.gear(), mass, speed, dt);
+        let within = |got: f64, want: f64| (got - want).abs() <= 0.01 * want;
+        assert!(within(r.peak_force_n, peak), "{name}: peak {}", r.peak_force_n);
+        assert!(within(r.max_travel_beyond_slack_m, travel), "{name}: travel {}", r.max_travel_beyond_slack_m);
+        assert!(within(r.absorbed_energy_j, absorbed), "{name}: {}", r.absorbed_energy_j);
+        assert!(within(r.rebound_speed_mps, rebound), "{name}: {}", r.rebound_speed_mps);
+        // Energy balance: what the mass lost is what the gear dissipated.
+        assert!(
+            (r.absorbed_energy_j - r.dissipated_energy_j).abs() <= 1e-6 * r.absorbed_energy_j,
+            "{name}: absorbed {} vs dissipated {}",
+            r.absorbed_energy_j,
+            r.dissipated_energy_j
+        );
+        // Converged: halving the step changes nothing that matters.
+        let half = impact(conn.gear(), mass, speed, dt / 2.0);
+        for (p, q) in [
+            (r.peak_force_n, half.peak_force_n),
+            (r.max_travel_beyond_slack_m, half.max_travel_beyond_slack_m),
+            (r.absorbed_energy_j, half.absorbed_energy_j),
+            (r.rebound_speed_mps, half.rebound_speed_mps),
+        ] {
+            assert!((p - q).abs() <= 1e-5 * q.abs(), "{name}: not converged {p} vs {q}");
+        }
+        // The trace: starts in the slack (no force), the force never pulls (a stop cannot),
+        // and the peak force is reached inside the gear's table travel.
+        let g = conn.gear().half_gap_m();
+        assert_eq!(g, DEFAULT_GAP_M / 2.0);
+        assert!(r.trace.iter().all(|&(x, f)| f >= 0.0 && (x > g || f == 0.0)));
+        let &(x_peak, _) = r.trace.iter().max_by(|p, q| p.1.total_cmp(&q.1)).unwrap();
+        assert!(x_peak - g < conn.gear().max_travel_m());
+    }
+}
+
+/// At 9 km/h (the paper's Fig. 4 speed) the kinetic energy (312.5 kJ) exceeds the gears'
+/// capacity (100 kJ): both run through their table into the rigid-impact zone.
+#[test]
+fn impact_at_9_kmh_reaches_the_rigid_impact_zone() {
+    for name in ["QKX100_13A", "DFC_E100"] {
+        let conn = connection(name, "Rigid");
+        let gear = conn.gear();
+        let r = impact(gear, 100e3, 9.0 / 3.6, 1e-6);
+        assert!(
+            r.max_travel_beyond_slack_m > gear.max_travel_m(),
+            "{name}: travel {} within the table ({})",
+            r.max_travel_beyond_slack_m,
+            gear.max_travel_m()
+        );
+        // Beyond the table the force exceeds the table's 2500 kN.
+        assert!(r.peak_force_n > 2500e3, "{name}: peak {}", r.peak_force_n);
+        assert!((r.absorbed_energy_j - r.dissipated_energy_j).abs() <= 1e-6 * r.absorbed_energy_j);
+        assert!(r.absorbed_energy_j < 0.5 * 100e3 * (9.0f64 / 3.6).powi(2));
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 1. Mechanics at random 3-D states
+// ---------------------------------------------------------------------------------------
+
+/// Action equals reaction, the total moment about any point is zero, and the force's
+/// component along the rod is the gear force, at random 3-D states with the angling
+/// torques and the friction pairs active.
+#[test]
+fn mechanics_at_random_3d_states() {
+    let mut rng = Rng::new(11);
+    for (na, nb) in KINDS {
+        let conn = connection(na, nb);
+        // Coverage: beyond the free angle, friction active in buff, draft.
+        let (mut beyond_free, mut friction, mut draft, mut twist) = (0, 0, 0, 0);
+        for _ in 0..20_000 {
+            let (a, b) = random_pair(&mut rng, &conn, WIDE);
+            let rod = conn.rod(&a, &b).unwrap();
+            let state = random_friction(&mut rng, &rod);
+            let loads = conn.loads(&state, &a, &b).unwrap();
+            let [fa, fb] = loads.force_n;
+            assert_eq!(fa, -fb, "action != reaction");
+
+            let p = Vector3::new(rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0), rng.uniform(-10.0, 10.0));
+            let origins = [a.position, b.position];
+            let mut total = Vector3::zeros();
+            let mut magnitude = 0.0;
+            for i in 0..2 {
+                let arm = (origins[i] - p).cross(&loads.force_n[i]);
+                total += arm + loads.moment_nm[i];
+                magnitude += arm.norm() + loads.moment_nm[i].norm();
+            }
+            assert!(
+                total.norm() <= 1e-9 * magnitude.max(1.0),
+                "{na}+{nb}: moment about P {total:?} (terms {magnitude})"
+            );
+
+            let f = loads.coupler_force_n;
+            let along = fa.dot(&rod.direction);
+            assert!((along - f).abs() <= 1e-12 * fa.norm().max(1.0), "{na}+{nb}: F.n = {along}, F = {f}");
+            assert_eq!(loads.compression_m, rod.compression_m);
+
+            let free = match preset(na).angling {
+                AnglingMechanism::AligningShoulder { free_angle_rad, .. }
+                | AnglingMechanism::Stop { free_angle_rad, .. } => free_angle_rad,
+                AnglingMechanism::Free => f64::INFINITY,
+            };
+            beyond_free += (loads.angle_rad[0].abs() > free && loads.align_torque_nm[0] != 0.0) as usize;
+            friction += (loads.friction_force_n.iter().any(|&x| x != 0.0)) as usize;
+            draft += (f < 0.0) as usize;
+            let z = [rotation(&a).matrix().column(2).into_owned(), rotation(&b).matrix().column(2).into_owned()];
+            twist += (z.iter().any(|z| z.dot(&rod.direction).abs() > 1e-3)) as usize;
+        }
+        println!(
+            "{na}+{nb}: of 20000 states {beyond_free} beyond the free angle (side a), \
+             {friction} with friction, {draft} in draft, {twist} with twist"
+        );
+        assert!(beyond_free > 1000, "{na}+{nb}: {beyond_free} states beyond the free angle");
+        assert!(draft > 1000, "{na}+{nb}: {draft} draft states");
+        assert!(twist > 1000, "{na}+{nb}: {twist} states with twist");
+        if preset(na).friction.is_some() || preset(nb).friction.is_some() {
+            assert!(friction > 1000, "{na}+{nb}: {friction} states with friction");
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// 2. Rates against finite differences
+// ---------------------------------------------------------------------------------------
+
+/// Central differences of x and theta_i along the motion agree with the rod's rates.
+/// `general`: angular velocities with roll/pitch components (attitude by the exponential
+/// map); otherwise world-z angular velocities only, for which yaw(t) = yaw + r t exactly.
+fn check_rates(general: bool, seed: u64) {
+    let mut rng = Rng::new(seed);
+    let dt = 1e-4;
+    for (na, nb) in KINDS {
+        let conn = connection(na, nb);
+        for _ in 0..5_000 {
+            let (mut a, mut b) = random_pair(&mut rng, &conn, WIDE);
+            let step = |body: &BodyState, t: f64| {
+                if general {
+                    advanced(body, t)
+                } else {
+                    BodyState {
+                        position: body.position + body.velocity * t,
+                        yaw: body.yaw + body.angular_velocity.z * t,
+                        ..*body
+                    }
+                }
+            };
+            if !general {
+                a.angular_velocity.x = 0.0;
+                a.angular_velocity.y = 0.0;
+                b.angular_velocity.x = 0.0;
+                b.angular_velocity.y = 0.0;
+            }
+            let rod = conn.rod(&a, &b).unwrap();
+            let plus = conn.rod(&step(&a, dt), &step(&b, dt)).unwrap();
+            let minus = conn.rod(&step(&a, -dt), &step(&b, -dt)).unwrap();
+            // Scale of the rates: the relative speed of the pivots and the body rates.
+            let speed =
+                (a.velocity - b.velocity).norm() + 8.0 * (a.angular_velocity.norm() + b.angular_velocity.norm());
+            let x_rate = (plus.compression_m - minus.compression_m) / (2.0 * dt);
+            assert!(
+                close(x_rate, rod.compression_rate_mps, speed, 1e-6),
+                "{na}+{nb}: dx/dt {x_rate} vs {}",
+                rod.compression_rate_mps
+            );
+            for i in 0..2 {
+                let th_rate = (plus.angle_rad[i] - minus.angle_rad[i]) / (2.0 * dt);
+                assert!(
+                    close(th_rate, rod.angle_rate_radps[i], speed / rod.length_m, 1e-6),
+                    "{na}+{nb} side {i}: dtheta/dt {th_rate} vs {}",
+                    rod.angle_rate_radps[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn rates_match_finite_differences_with_yaw_rates() {
+    check_rates(false, 21);
+}
+
+#[test]
+fn rates_match_finite_differences_with_roll_pitch_yaw_rates() {
+    check_rates(true, 22);
+}
+
+// ---------------------------------------------------------------------------------------
+// 3. The 3-D path equals the planar path for planar states
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn three_d_path_equals_planar_path_for_planar_states() {
+    let mut rng = Rng::new(31);
+    let draw = Draw { planar: true, ..WIDE };
+    let mut worst = std::collections::BTreeMap::new();
+    for (na, nb) in KINDS {
+        for shoulder in [ShoulderModel::Continuous, ShoulderModel::AsPrinted] {
+            for friction in [FrictionModel::StickSlip, FrictionModel::AsPrinted] {
+                let conn = Connection::new(ConnectionParams::new(
+                    preset_with_models(na, shoulder, friction),
+                    preset_with_models(nb, shoulder, friction),
+                ))
+                .unwrap();
+                for _ in 0..5_000 {
+                    let (a3, b3) = random_pair(&mut rng, &conn, draw);
+                    let pa = PlanarBody {
+                        x: a3.position.x,
+                        y: a3.position.y,
+                        yaw: a3.yaw,
+                        vx: a3.velocity.x,
+                        vy: a3.velocity.y,
+                        yaw_rate: a3.angular_velocity.z,
+                    };
+                    let pb = PlanarBody {
+                        x: b3.position.x,
+                        y: b3.position.y,
+                        yaw: b3.yaw,
+                        vx: b3.velocity.x,
+                        vy: b3.velocity.y,
+                        yaw_rate: b3.angular_velocity.z,
+                    };
+                    let (a, b) = (pa.to_body_state(), pb.to_body_state());
+                    assert_eq!((a, b), (a3, b3));
+                    let rod = conn.rod(&a, &b).unwrap();
+                    let state = random_friction(&mut rng, &rod);
+                    let l3 = conn.loads(&state, &a, &b).unwrap();
+                    let lp = conn.loads_planar(&state, &pa, &pb);
+                    let mut cmp = |what: &'static str, x: f64, y: f64, scale: f64| {
+                        let rel = (x - y).abs() / x.abs().max(y.abs()).max(scale).max(1e-300);
+                        let w = worst.entry(what).or_insert(0.0f64);
+                        *w = w.max(rel);
+                        assert!(rel <= 1e-12, "{na}+{nb} {shoulder:?}/{friction:?} {what}: 3-D {x} vs planar {y}");
+                    };
+                    // A length round-off of 1e-12 relative moves the force by the tangent
+                    // stiffness times 1e-12 L0 (the preload ramp is 1e9 N/m): that is the
+                    // force's floor. Moments: lever arms of about C/2 = 7.8 m.
+                    let force_scale = l3.force_n[0].norm().max(l3.gear.stiffness_n_per_m.abs() * DEFAULT_LENGTH_M);
+                    let moment_scale = 8.0 * force_scale
+                        + l3.align_torque_nm.iter().map(|t| t.abs()).sum::<f64>()
+                        + 0.13 * l3.friction_force_n.iter().map(|f| f.abs()).sum::<f64>();
+                    for i in 0..2 {
+                        for k in 0..3 {
+                            cmp("force", l3.force_n[i][k], lp.force_n[i][k], force_scale);
+                            cmp("moment", l3.moment_nm[i][k], lp.moment_nm[i][k], moment_scale);
+                        }
+                        cmp("angle", l3.angle_rad[i], lp.angle_rad[i], 1.0);
+                        cmp("vertical angle", l3.vertical_angle_rad[i], lp.vertical_angle_rad[i], 1.0);
+                        cmp("align torque", l3.align_torque_nm[i], lp.align_torque_nm[i], moment_scale);
+                        let mu_f = 0.32 * force_scale;
+                        cmp("friction", l3.friction_force_n[i], lp.friction_force_n[i], mu_f);
+                        cmp("s*", l3.friction[i].s_star, lp.friction[i].s_star, 1.0);
+                        cmp("gear travel", l3.gear_travel_m[i], lp.gear_travel_m[i], 0.1);
+                    }
+                    cmp("coupler force", l3.coupler_force_n, lp.coupler_force_n, force_scale);
+                    cmp("compression", l3.compression_m, lp.compression_m, 0.1);
+                    cmp("compression rate", l3.compression_rate_mps, lp.compression_rate_mps, 1.0);
+                    cmp("dissipated power", l3.dissipated_power_w, lp.dissipated_power_w, force_scale);
+                }
+            }
+        }
+    }
+    println!("worst relative difference 3-D vs planar: {worst:?}");
+}
+
+// ---------------------------------------------------------------------------------------
+// 4. Rigid motion of the whole scene
+// ---------------------------------------------------------------------------------------
+
+/// Moving both bodies rigidly (x -> Q x + t, attitudes composed with Q, velocities and
+/// angular velocities rotated by Q) moves the loads with them: forces and moments (about
+/// the moved reference points) rotate by Q, the scalar outputs do not change.
+fn check_rigid_motion(seed: u64, draw_motion: impl Fn(&mut Rng) -> (Rotation3<f64>, Vector3<f64>)) {
+    let mut rng = Rng::new(seed);
+    for (na, nb) in KINDS {
+        let conn = connection(na, nb);
+        for _ in 0..5_000 {
+            let (a, b) = random_pair(&mut rng, &conn, WIDE);
+            let rod = conn.rod(&a, &b).unwrap();
+            let state = random_friction(&mut rng, &rod);
+            let before = conn.loads(&state, &a, &b).unwrap();
+            let (q, t) = draw_motion(&mut rng);
+            let after = conn.loads(&state, &moved(&a, &q, &t), &moved(&b, &q, &t)).unwrap();
+            // Floors as in the planar comparison: a length round-off times the stiffness.
+            let force_scale = before.force_n[0].norm().max(before.gear.stiffness_n_per_m.abs() * DEFAULT_LENGTH_M);
+            let moment_scale = 8.0 * force_scale
+                + before.align_torque_nm.iter().map(|t| t.abs()).sum::<f64>()
+                + 0.13 * before.friction_force_n.iter().map(|f| f.abs()).sum::<f64>();
+            let tol = 1e-9;
+            for i in 0..2 {
+                let f = q * before.force_n[i];
+                let m = q * before.moment_nm[i];
+                for k in 0..3 {
+                    assert!(
+                        close(after.force_n[i][k], f[k], force_scale, tol),
+                        "{na}+{nb}: force {i}: {:?} vs {f:?}",
+                        after.force_n[i]
+                    );
+                    assert!(
+                        close(after.moment_nm[i][k], m[k], moment_scale, tol),
+                        "{na}+{nb}: moment {i}: {:?} vs {m:?}",
+                        after.moment_nm[i]
+                    );
+                }
+                assert!(close(after.angle_rad[i], before.angle_rad[i], 1.0, tol));
+                assert!(close(after.vertical_angle_rad[i], before.vertical_angle_rad[i], 1.0, tol));
+                assert!(close(after.friction_force_n[i], before.friction_force_n[i], 0.32 * force_scale, tol));
+                assert!(close(after.align_torque_nm[i], before.align_torque_nm[i], moment_scale, tol));
+            }
+            assert!(close(after.coupler_force_n, before.coupler_force_n, force_scale, tol));
+            assert!(close(after.compression_m, before.compression_m, 0.1, tol));
+            assert!(close(after.compression_rate_mps, before.compression_rate_mps, 1.0, tol));
+        }
+    }
+}
+
+#[test]
+fn translation_leaves_the_loads_unchanged() {
+    check_rigid_motion(41, |rng| {
+        let t = Vector3::new(rng.uniform(-200.0, 200.0), rng.uniform(-200.0, 200.0), rng.uniform(-20.0, 20.0));
+        (Rotation3::identity(), t)
+    });
+}
+
+#[test]
+fn rotation_about_the_world_z_axis_rotates_the_loads() {
+    check_rigid_motion(42, |rng| {
+        let q = Rotation3::from_axis_angle(&Vector3::z_axis(), rng.uniform(-3.14, 3.14));
+        (q, Vector3::zeros())
+    });
+}
+
+#[test]
+fn general_3d_rotation_and_translation_rotate_the_loads() {
+    check_rigid_motion(43, |rng| {
+        // Pitch of the composed attitude kept away from +/-90 deg, where the Z-Y-X angles
+        // are singular and their round-off would swamp the comparison.
+        let q =
+            Rotation3::from_euler_angles(rng.uniform(-3.14, 3.14), rng.uniform(-1.2, 1.2), rng.uniform(-3.14, 3.14));
+        let t = Vector3::new(rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0));
+        (q, t)
+    });
+}
+
+// ---------------------------------------------------------------------------------------
+// 6. Stick-slip through the connection
+// ---------------------------------------------------------------------------------------
+
+/// A 13A pair in steady buff; the rear body yaws slowly about its own pivot (so the rod, the
+/// compression and the front angle stay put and only theta_b changes, by minus the yaw).
+/// Committing each step with step_held: the friction force grows linearly (stick) and stays
+/// below mu F until the rotation reaches z0 / R_f, then equals mu F (slip); on reversal it
+/// sticks again for 2 z0 / R_f; in draft it is zero and the pair is released.
+#[test]
+fn stick_slip_through_the_connection() {
+    let conn = connection("QKX100_13A", "QKX100_13A");
+    let pair = preset("QKX100_13A").friction.unwrap();
+    let stick = pair.stick_displacement_m / pair.radius_m;
+    let g = conn.gear().half_gap_m();
+    let c_b = conn.params().sides[1].pivot_m.x;
+    let a = BodyState::default();
+    let pivot_a = conn.params().sides[0].pivot_m;
+    let x0 = g + 0.03;
+    let pivot_b = pivot_a - Vector3::new(DEFAULT_LENGTH_M - x0, 0.0, 0.0);
+    let body_b = |yaw: f64, rate: f64, shift: f64| {
+        let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+        let position = pivot_b - rz * Vector3::new(c_b, 0.0, 0.0) - Vector3::new(shift, 0.0, 0.0);
+        let w = Vector3::new(0.0, 0.0, rate);
+        BodyState { position, yaw, velocity: w.cross(&(position - pivot_b)), angular_velocity: w, ..Default::default() }
+    };
+    let h = 1e-3;
+    // Not a divisor of z0/R_f: no step lands on the stick/slip boundary itself.
+    let dyaw = stick / 99.7;
+    let rate = dyaw / h;
+    let mut state = conn.initial_state(&a, &body_b(0.0, 0.0, 0.0)).unwrap();
+    let f0 = conn.loads(&state, &a, &body_b(0.0, 0.0, 0.0)).unwrap().coupler_force_n;
+    assert!(f0 > 100e3, "not in buff: {f0}");
+    let limit = pair.coefficient * f0;
+
+    // Forward: yaw 0 -> 3 z0/R_f.
+    let mut first_slip = None;
+    let mut yaw = 0.0;
+    for k in 1..=300 {
+        yaw = k as f64 * dyaw;
+        let loads = conn.step_held(&mut state, &a, &body_b(yaw, rate, 0.0), h).unwrap();
+        assert!(close(loads.coupler_force_n, f0, 1.0, 1e-9), "force not steady");
+        assert!(close(loads.angle_rad[1], -yaw, 0.0, 1e-9));
+        assert!(loads.friction_force_n[0].abs() <= 1e-9 * limit, "front pair moved");
+        let fb = loads.friction_force_n[1];
+        if yaw < stick {
+            assert!(fb.abs() < limit, "slipping at {yaw} < {stick}");
+            assert!(close(fb, -limit * yaw / stick, limit, 1e-9), "{fb}");
+            assert!(loads.dissipated_power_w.abs() <= 1e-6, "power while sticking");
+        } else {
+            first_slip.get_or_insert(yaw);
+            assert!(close(fb, -limit, 0.0, 1e-12), "{fb} vs {}", -limit);
+            let p = limit * pair.radius_m * rate;
+            assert!(close(loads.dissipated_power_w, p, 0.0, 1e-6), "power {}", loads.dissipated_power_w);
+        }
+    }
+    let first_slip = first_slip.expect("never slipped");
+    assert!(first_slip >= stick && first_slip < stick + dyaw);
+
+    // Reverse: sticks over 2 z0/R_f (f goes from -mu F through 0 to +mu F), then slips.
+    let top = yaw;
+    for k in 1..=300 {
+        yaw = top - k as f64 * dyaw;
+        let back = top - yaw;
+        let loads = conn.step_held(&mut state, &a, &body_b(yaw, -rate, 0.0), h).unwrap();
+        let fb = loads.friction_force_n[1];
+        if back < 2.0 * stick {
+            assert!(fb.abs() < limit, "slipping on reversal after {back}");
+            assert!(close(fb, -limit + limit * back / stick, limit, 1e-9));
+        } else {
+            assert!(close(fb, limit, 0.0, 1e-12));
+        }
+    }
+
+    // Draft (b pulled back 60 mm, same yaw): no friction, and the commit releases the pair.
+    let draft_b = body_b(yaw, 0.0, 0.06);
+    let loads = conn.step_held(&mut state, &a, &draft_b, h).unwrap();
+    assert!(loads.coupler_force_n < 0.0);
+    assert_eq!(loads.friction_force_n, [0.0, 0.0]);
+    assert_eq!((state.friction[0].s, state.friction[1].s), (0.0, 0.0));
+    // Back in buff at the same angle: the pair starts again from zero.
+    let loads = conn.loads(&state, &a, &body_b(yaw, 0.0, 0.0)).unwrap();
+    assert!(loads.coupler_force_n > 0.0);
+    assert!(loads.friction_force_n[1].abs() <= 1e-9 * limit);
+}
+
+// ---------------------------------------------------------------------------------------
+// 7. Geometry errors
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn impossible_geometry_is_an_error() {
+    let conn = connection("DFC_E100", "QKX100_13A");
+    let (a, b) = straight_pair();
+    let pivot_a = conn.params().sides[0].pivot_m;
+    let c_b = conn.params().sides[1].pivot_m.x;
+    let l0 = DEFAULT_LENGTH_M;
+    let with_rod_length = |d: f64| BodyState { position: b.position + Vector3::new(l0 - d, 0.0, 0.0), ..b };
+    let state = ConnectionState::default();
+
+    // Rod length: accepted inside [0.5, 1.5] L0, refused far outside.
+    for d in [0.51 * l0, 1.49 * l0] {
+        assert!(conn.loads(&state, &a, &with_rod_length(d)).is_ok(), "{d}");
+    }
+    for d in [0.3 * l0, 2.0 * l0, 10.0 * l0] {
+        let bb = with_rod_length(d);
+        let err = conn.loads(&state, &a, &bb).unwrap_err();
+        match err {
+            GeometryError::RodLength { length_m, nominal_m } => {
+                assert!((length_m - d).abs() < 1e-9 && nominal_m == l0, "{err:?}");
+            }
+            other => panic!("expected RodLength, got {other:?}"),
+        }
+        assert!(err.to_string().contains("impossible geometry"), "{err}");
+        assert_eq!(conn.initial_state(&a, &bb).unwrap_err(), err);
+        let mut s = state;
+        assert_eq!(conn.step_held(&mut s, &a, &bb, 1e-3).unwrap_err(), err);
+        assert_eq!(s, state, "a failed step must not commit");
+    }
+
+    // Angle on side a: rod at +/-100 deg to body a (length L0); accepted at 89 deg.
+    let rod_at = |deg: f64| {
+        let (s, c) = deg.to_radians().sin_cos();
+        let pivot_b = pivot_a - Vector3::new(c, s, 0.0) * l0;
+        BodyState { position: pivot_b - Vector3::new(c_b, 0.0, 0.0), ..b }
+    };
+    assert!(conn.loads(&state, &a, &rod_at(89.0)).is_ok());
+    for deg in [100.0, -100.0, 170.0] {
+        let err = conn.loads(&state, &a, &rod_at(deg)).unwrap_err();
+        match err {
+            GeometryError::Angle { side, angle_rad } => {
+                assert_eq!(side, 0);
+                assert!((angle_rad.to_degrees() - deg).abs() < 1e-9, "{err:?}");
+            }
+            other => panic!("expected Angle, got {other:?}"),
+        }
+        let msg = err.to_string();
+        assert!(msg.contains("impossible geometry") && msg.contains("side a"), "{msg}");
+    }
+
+    // Angle on side b only: a straight rod, body b yawed by 100 deg about its pivot.
+    let yaw = 100f64.to_radians();
+    let rz = Rotation3::from_axis_angle(&Vector3::z_axis(), yaw);
+    let pivot_b = pivot_a - Vector3::new(l0, 0.0, 0.0);
+    let yawed = BodyState { position: pivot_b - rz * Vector3::new(c_b, 0.0, 0.0), yaw, ..b };
+    let err = conn.loads(&state, &a, &yawed).unwrap_err();
+    match err {
+        GeometryError::Angle { side, angle_rad } => {
+            assert_eq!(side, 1);
+            assert!((angle_rad + yaw).abs() < 1e-9, "{err:?}");
+        }
+        other => panic!("expected Angle, got {other:?}"),
+    }
+    let msg = err.to_string();
+    assert!(msg.contains("impossible geometry") && msg.contains("side b"), "{msg}");
+
+    // Non-finite inputs.
+    let nan = BodyState { position: Vector3::new(f64::NAN, 0.0, 0.0), ..b };
+    assert_eq!(conn.loads(&state, &a, &nan).unwrap_err(), GeometryError::NotFinite);
+}
+
+/// Body b placed at x = -C instead of -(C + L0) (L0 forgotten) puts the two pivots on top of
+/// each other: D = 0 with finite inputs is impossible geometry, not a non-finite state.
+#[test]
+fn coincident_pivots_are_a_rod_length_error() {
+    let conn = connection("DFC_E100", "DFC_E100");
+    let a = BodyState::default();
+    let b = BodyState { position: Vector3::new(-COUPLER_BASE_M, 0.0, 0.0), ..Default::default() };
+    let err = conn.loads(&ConnectionState::default(), &a, &b).unwrap_err();
+    assert!(matches!(err, GeometryError::RodLength { length_m, .. } if length_m == 0.0), "{err:?}");
+    assert!(err.to_string().contains("impossible geometry"), "{err}");
+}
+
+/// A rod standing near vertical to a carbody (body pitched ~90 deg) has no horizontal angle.
+#[test]
+fn near_vertical_rod_is_impossible_geometry() {
+    let conn = connection("QKX100_13A", "QKX100_13A");
+    let a = BodyState { pitch: 1.5, ..Default::default() };
+    let b = BodyState { position: Vector3::new(-(COUPLER_BASE_M + 1.66), 0.0, 0.0), ..Default::default() };
+    let state = ConnectionState::default();
+    let err = conn.loads(&state, &a, &b).unwrap_err();
+    assert!(matches!(err, GeometryError::VerticalAngle { side: 0, .. } | GeometryError::RodLength { .. }), "{err}");
+    assert!(err.to_string().contains("impossible geometry"));
+}
