@@ -29,6 +29,7 @@ struct Model {
     author: String,
     version: String,
     generation_tool: String,
+    co_simulation: Vec<[String; 2]>,
     log_categories: Vec<[String; 2]>,
 }
 
@@ -115,10 +116,7 @@ fn ident(name: &str) -> String {
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
 fn expand(src: &Source) -> Vec<Var> {
@@ -160,10 +158,7 @@ fn expand(src: &Source) -> Vec<Var> {
     let mut vars = Vec::new();
     for phase in [["input", "output"], ["parameter", "parameter"]] {
         for (entries, sided) in [(&src.side, true), (&src.variable, false)] {
-            for e in entries
-                .iter()
-                .filter(|e| phase.contains(&e.causality.as_str()))
-            {
+            for e in entries.iter().filter(|e| phase.contains(&e.causality.as_str())) {
                 if sided {
                     for (side, b) in ["a", "b"].iter().enumerate() {
                         vars.push(make(e, e.name.replace("{B}", b), Some(side)));
@@ -182,16 +177,8 @@ fn validate(src: &Source, vars: &[Var]) {
     let mut vrs = HashSet::new();
     let units: HashSet<&str> = src.unit.iter().map(|u| u.name.as_str()).collect();
     for v in vars {
-        assert!(
-            names.insert(v.name.clone()),
-            "duplicate variable name {}",
-            v.name
-        );
-        let base_type = if v.kind == "Enumeration" {
-            "Integer"
-        } else {
-            v.kind.as_str()
-        };
+        assert!(names.insert(v.name.clone()), "duplicate variable name {}", v.name);
+        let base_type = if v.kind == "Enumeration" { "Integer" } else { v.kind.as_str() };
         assert!(
             vrs.insert((base_type.to_string(), v.vr)),
             "duplicate {} value reference {} ({})",
@@ -199,45 +186,21 @@ fn validate(src: &Source, vars: &[Var]) {
             v.vr,
             v.name
         );
-        assert!(
-            ["Real", "Enumeration", "String"].contains(&v.kind.as_str()),
-            "{}: type {}",
-            v.name,
-            v.kind
-        );
-        assert!(
-            ["input", "output", "parameter"].contains(&v.causality.as_str()),
-            "{}: causality",
-            v.name
-        );
+        assert!(["Real", "Enumeration", "String"].contains(&v.kind.as_str()), "{}: type {}", v.name, v.kind);
+        assert!(["input", "output", "parameter"].contains(&v.causality.as_str()), "{}: causality", v.name);
         if let Some(u) = &v.unit {
-            assert!(
-                units.contains(u.as_str()),
-                "{}: unit {u} not declared",
-                v.name
-            );
+            assert!(units.contains(u.as_str()), "{}: unit {u} not declared", v.name);
         }
         match v.causality.as_str() {
             "output" => {
-                assert!(
-                    v.start.is_none(),
-                    "{}: outputs are calculated, no start",
-                    v.name
-                );
+                assert!(v.start.is_none(), "{}: outputs are calculated, no start", v.name);
                 assert!(v.depends.is_some(), "{}: output needs depends", v.name)
             }
             _ => assert!(v.start.is_some(), "{}: needs a start value", v.name),
         }
         if v.kind == "Enumeration" {
-            let t = v
-                .declared_type
-                .as_deref()
-                .expect("enumeration needs declaredType");
-            assert!(
-                src.enumeration.iter().any(|e| e.name == t),
-                "{}: unknown type {t}",
-                v.name
-            );
+            let t = v.declared_type.as_deref().expect("enumeration needs declaredType");
+            assert!(src.enumeration.iter().any(|e| e.name == t), "{}: unknown type {t}", v.name);
         }
     }
 }
@@ -263,50 +226,26 @@ fn model_description(src: &Source, vars: &[Var], guid: &str) -> String {
         xml_escape(&m.model_name), xml_escape(&m.description), xml_escape(&m.author), xml_escape(&m.version), xml_escape(&m.generation_tool)
     )
     .unwrap();
-    writeln!(
-        x,
-        "  <CoSimulation modelIdentifier=\"{}\" needsExecutionTool=\"false\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\" canRunAsynchronuously=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\" canGetAndSetFMUstate=\"false\" canSerializeFMUstate=\"false\" providesDirectionalDerivative=\"false\"/>",
-        xml_escape(&m.model_identifier)
-    )
-    .unwrap();
+    let capabilities: String = m.co_simulation.iter().map(|[k, v]| format!(" {k}=\"{v}\"")).collect();
+    writeln!(x, "  <CoSimulation modelIdentifier=\"{}\"{capabilities}/>", xml_escape(&m.model_identifier)).unwrap();
     writeln!(x, "  <UnitDefinitions>").unwrap();
     for u in &src.unit {
-        let base: String = u
-            .base
-            .iter()
-            .map(|(k, e)| format!(" {k}=\"{e}\""))
-            .collect();
+        let base: String = u.base.iter().map(|(k, e)| format!(" {k}=\"{e}\"")).collect();
         writeln!(x, "    <Unit name=\"{}\">", xml_escape(&u.name)).unwrap();
         writeln!(x, "      <BaseUnit{base}/>").unwrap();
         for (name, factor) in &u.display {
-            writeln!(
-                x,
-                "      <DisplayUnit name=\"{}\" factor=\"{factor:?}\"/>",
-                xml_escape(name)
-            )
-            .unwrap();
+            writeln!(x, "      <DisplayUnit name=\"{}\" factor=\"{factor:?}\"/>", xml_escape(name)).unwrap();
         }
         writeln!(x, "    </Unit>").unwrap();
     }
     writeln!(x, "  </UnitDefinitions>").unwrap();
     writeln!(x, "  <TypeDefinitions>").unwrap();
     for e in &src.enumeration {
-        writeln!(
-            x,
-            "    <SimpleType name=\"{}\" description=\"{}\">",
-            e.name,
-            xml_escape(&e.description)
-        )
-        .unwrap();
+        writeln!(x, "    <SimpleType name=\"{}\" description=\"{}\">", e.name, xml_escape(&e.description)).unwrap();
         writeln!(x, "      <Enumeration>").unwrap();
         for (i, [name, desc]) in e.items.iter().enumerate() {
-            writeln!(
-                x,
-                "        <Item name=\"{name}\" value=\"{}\" description=\"{}\"/>",
-                i + 1,
-                xml_escape(desc)
-            )
-            .unwrap();
+            writeln!(x, "        <Item name=\"{name}\" value=\"{}\" description=\"{}\"/>", i + 1, xml_escape(desc))
+                .unwrap();
         }
         writeln!(x, "      </Enumeration>").unwrap();
         writeln!(x, "    </SimpleType>").unwrap();
@@ -314,19 +253,10 @@ fn model_description(src: &Source, vars: &[Var], guid: &str) -> String {
     writeln!(x, "  </TypeDefinitions>").unwrap();
     writeln!(x, "  <LogCategories>").unwrap();
     for [name, desc] in &m.log_categories {
-        writeln!(
-            x,
-            "    <Category name=\"{name}\" description=\"{}\"/>",
-            xml_escape(desc)
-        )
-        .unwrap();
+        writeln!(x, "    <Category name=\"{name}\" description=\"{}\"/>", xml_escape(desc)).unwrap();
     }
     writeln!(x, "  </LogCategories>").unwrap();
-    writeln!(
-        x,
-        "  <DefaultExperiment startTime=\"0.0\" stopTime=\"10.0\" stepSize=\"0.001\"/>"
-    )
-    .unwrap();
+    writeln!(x, "  <DefaultExperiment startTime=\"0.0\" stopTime=\"10.0\" stepSize=\"0.001\"/>").unwrap();
     writeln!(x, "  <ModelVariables>").unwrap();
     for (i, v) in vars.iter().enumerate() {
         let initial = match v.causality.as_str() {
@@ -355,35 +285,21 @@ fn model_description(src: &Source, vars: &[Var], guid: &str) -> String {
     }
     writeln!(x, "  </ModelVariables>").unwrap();
     let index_of = |pred: &dyn Fn(&Var) -> bool| -> Vec<String> {
-        vars.iter()
-            .enumerate()
-            .filter(|(_, v)| pred(v))
-            .map(|(i, _)| (i + 1).to_string())
-            .collect()
+        vars.iter().enumerate().filter(|(_, v)| pred(v)).map(|(i, _)| (i + 1).to_string()).collect()
     };
     let inputs = index_of(&|v| v.causality == "input");
-    let positions =
-        index_of(&|v| v.causality == "input" && v.depends_kind.as_deref() == Some("position"));
+    let positions = index_of(&|v| v.causality == "input" && v.depends_kind.as_deref() == Some("position"));
     writeln!(x, "  <ModelStructure>").unwrap();
     for section in ["Outputs", "InitialUnknowns"] {
         writeln!(x, "    <{section}>").unwrap();
-        for (i, v) in vars
-            .iter()
-            .enumerate()
-            .filter(|(_, v)| v.causality == "output")
-        {
+        for (i, v) in vars.iter().enumerate().filter(|(_, v)| v.causality == "output") {
             let deps = match v.depends.as_deref() {
                 Some("inputs") => inputs.join(" "),
                 Some("positions") => positions.join(" "),
                 Some("none") => String::new(),
                 other => panic!("{}: depends {other:?}", v.name),
             };
-            writeln!(
-                x,
-                "      <Unknown index=\"{}\" dependencies=\"{deps}\"/>",
-                i + 1
-            )
-            .unwrap();
+            writeln!(x, "      <Unknown index=\"{}\" dependencies=\"{deps}\"/>", i + 1).unwrap();
         }
         writeln!(x, "    </{section}>").unwrap();
     }
@@ -394,10 +310,7 @@ fn model_description(src: &Source, vars: &[Var], guid: &str) -> String {
 
 /// FNV-1a over the description, two lanes, formatted as a GUID.
 fn guid_of(text: &str) -> String {
-    let lane = |offset: u64| {
-        text.bytes()
-            .fold(offset, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3))
-    };
+    let lane = |offset: u64| text.bytes().fold(offset, |h, b| (h ^ b as u64).wrapping_mul(0x100_0000_01b3));
     let (h1, h2) = (lane(0xcbf2_9ce4_8422_2325), lane(0x8422_2325_cbf2_9ce4));
     format!(
         "{{{:08x}-{:04x}-{:04x}-{:04x}-{:012x}}}",
@@ -411,31 +324,11 @@ fn guid_of(text: &str) -> String {
 
 fn rust_tables(src: &Source, vars: &[Var], guid: &str) -> String {
     let mut r = String::new();
-    writeln!(
-        r,
-        "// Generated by build.rs from modelDescription/variables.toml. Do not edit."
-    )
-    .unwrap();
-    writeln!(
-        r,
-        "pub const MODEL_IDENTIFIER: &str = {:?};",
-        src.model.model_identifier
-    )
-    .unwrap();
+    writeln!(r, "// Generated by build.rs from modelDescription/variables.toml. Do not edit.").unwrap();
+    writeln!(r, "pub const MODEL_IDENTIFIER: &str = {:?};", src.model.model_identifier).unwrap();
     writeln!(r, "pub const GUID: &str = {guid:?};").unwrap();
-    let cats: Vec<String> = src
-        .model
-        .log_categories
-        .iter()
-        .map(|c| format!("{:?}", c[0]))
-        .collect();
-    writeln!(
-        r,
-        "pub const LOG_CATEGORIES: [&str; {}] = [{}];",
-        cats.len(),
-        cats.join(", ")
-    )
-    .unwrap();
+    let cats: Vec<String> = src.model.log_categories.iter().map(|c| format!("{:?}", c[0])).collect();
+    writeln!(r, "pub const LOG_CATEGORIES: [&str; {}] = [{}];", cats.len(), cats.join(", ")).unwrap();
     for (enum_name, kinds, rust_type, start_of) in [
         (
             "Real",
@@ -447,24 +340,18 @@ fn rust_tables(src: &Source, vars: &[Var], guid: &str) -> String {
                 _ => "f64::NAN".into(),
             }) as fn(&Var) -> String,
         ),
-        ("Integer", &["Enumeration"][..], "i32", |v: &Var| {
-            match &v.start {
-                Some(toml::Value::Integer(i)) => format!("{i}"),
-                _ => "0".into(),
-            }
+        ("Integer", &["Enumeration"][..], "i32", |v: &Var| match &v.start {
+            Some(toml::Value::Integer(i)) => format!("{i}"),
+            _ => "0".into(),
         }),
-        ("Str", &["String"][..], "&'static str", |v: &Var| {
-            match &v.start {
-                Some(toml::Value::String(s)) => format!("{s:?}"),
-                _ => "\"\"".into(),
-            }
+        ("Str", &["String"][..], "&'static str", |v: &Var| match &v.start {
+            Some(toml::Value::String(s)) => format!("{s:?}"),
+            _ => "\"\"".into(),
         }),
     ] {
-        let vs: Vec<&Var> = vars
-            .iter()
-            .filter(|v| kinds.contains(&v.kind.as_str()))
-            .collect();
-        writeln!(r, "\n#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]\n#[repr(usize)]\npub enum {enum_name} {{").unwrap();
+        let vs: Vec<&Var> = vars.iter().filter(|v| kinds.contains(&v.kind.as_str())).collect();
+        writeln!(r, "\n#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]\n#[repr(usize)]\npub enum {enum_name} {{")
+            .unwrap();
         for v in &vs {
             writeln!(r, "    /// `{}` (vr {}): {}", v.name, v.vr, v.description).unwrap();
             writeln!(r, "    {},", v.ident).unwrap();
@@ -472,31 +359,17 @@ fn rust_tables(src: &Source, vars: &[Var], guid: &str) -> String {
         writeln!(r, "}}\n").unwrap();
         writeln!(r, "impl {enum_name} {{").unwrap();
         writeln!(r, "    pub const COUNT: usize = {};", vs.len()).unwrap();
-        let all: Vec<String> = vs
-            .iter()
-            .map(|v| format!("{enum_name}::{}", v.ident))
-            .collect();
-        writeln!(
-            r,
-            "    pub const ALL: [{enum_name}; {}] = [{}];",
-            vs.len(),
-            all.join(", ")
-        )
-        .unwrap();
-        writeln!(r, "    #[inline]\n    pub fn from_vr(vr: u32) -> Option<{enum_name}> {{\n        match vr {{").unwrap();
+        let all: Vec<String> = vs.iter().map(|v| format!("{enum_name}::{}", v.ident)).collect();
+        writeln!(r, "    pub const ALL: [{enum_name}; {}] = [{}];", vs.len(), all.join(", ")).unwrap();
+        writeln!(r, "    #[inline]\n    pub fn from_vr(vr: u32) -> Option<{enum_name}> {{\n        match vr {{")
+            .unwrap();
         for v in &vs {
             writeln!(r, "            {} => Some({enum_name}::{}),", v.vr, v.ident).unwrap();
         }
         writeln!(r, "            _ => None,\n        }}\n    }}").unwrap();
         writeln!(r, "    #[inline]\n    pub fn info(self) -> &'static VarInfo<{rust_type}> {{\n        &{}_INFO[self as usize]\n    }}", enum_name.to_uppercase()).unwrap();
         writeln!(r, "}}\n").unwrap();
-        writeln!(
-            r,
-            "pub static {}_INFO: [VarInfo<{rust_type}>; {}] = [",
-            enum_name.to_uppercase(),
-            vs.len()
-        )
-        .unwrap();
+        writeln!(r, "pub static {}_INFO: [VarInfo<{rust_type}>; {}] = [", enum_name.to_uppercase(), vs.len()).unwrap();
         for v in &vs {
             let causality = match v.causality.as_str() {
                 "input" => "Input",

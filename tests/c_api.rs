@@ -197,19 +197,6 @@ fn preset_parameters_follow_the_system_unless_set() {
 }
 
 #[test]
-fn unsupported_capabilities_are_errors_with_a_log_line() {
-    let fmu = Fmu::initialized("caps", |_| {});
-    let mut state = std::ptr::null_mut();
-    assert_eq!(unsafe { fmi2GetFMUstate(fmu.c, &mut state) }, Fmi2Status::Error);
-    assert!(fmu.last_message().contains("not supported"));
-    let vr = Real::AFx.info().vr;
-    let mut out = 0.0;
-    let dv = 1.0;
-    assert_eq!(unsafe { fmi2GetDirectionalDerivative(fmu.c, &vr, 1, &vr, 1, &dv, &mut out) }, Fmi2Status::Error);
-    assert!(fmu.last_message().contains("fmi2GetDirectionalDerivative"));
-}
-
-#[test]
 fn messages_are_printf_safe_and_errors_always_logged() {
     // A user file whose path holds a '%': the error message must carry it escaped.
     let fmu = Fmu::new("log%s");

@@ -4,7 +4,7 @@
 //! crosses the C boundary, and hand over to `Instance` / `Model`.
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 
-use super::instance::{Call, CallResult, Instance, Refusal, State};
+use super::instance::{Call, CallResult, Instance, Refusal, Snapshot, State};
 use super::logging::{Category, Logger};
 use super::model::{Model, Phase};
 use super::types::*;
@@ -461,55 +461,105 @@ pub unsafe extern "C" fn fmi2SetString(
 
 // ---------------------------------------------------------------- FMU state
 
-fn not_supported(what: &str) -> CallResult {
-    Err(Refusal::error(format!("{what} is not supported by this FMU (see modelDescription.xml)")))
+/// A state handed to the master: a boxed Snapshot.
+unsafe fn snapshot_ref<'a>(state: Fmi2FmuState) -> Result<&'a Snapshot, Refusal> {
+    if state.is_null() {
+        Err(Refusal::error("FMU state is NULL"))
+    } else {
+        // SAFETY: non-NULL FMU states are ones fmi2GetFMUstate/fmi2DeSerializeFMUstate made.
+        Ok(&*(state as *const Snapshot))
+    }
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
-    run(c, Call::GetFmuState, String::new, |_| not_supported("canGetAndSetFMUstate"))
+pub unsafe extern "C" fn fmi2GetFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    run(c, Call::GetFmuState, String::new, |inst| {
+        let slot = slice_mut(state, 1, "FMUstate")?;
+        let snap = inst.snapshot();
+        if slot[0].is_null() {
+            slot[0] = Box::into_raw(Box::new(snap)) as Fmi2FmuState;
+        } else {
+            // Overwrite a state the master got before (FMI 2.0: reuse of *FMUstate).
+            *(slot[0] as *mut Snapshot) = snap;
+        }
+        Ok(())
+    })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, _state: Fmi2FmuState) -> Fmi2Status {
-    run(c, Call::SetFmuState, String::new, |_| not_supported("canGetAndSetFMUstate"))
+pub unsafe extern "C" fn fmi2SetFMUstate(c: Fmi2Component, state: Fmi2FmuState) -> Fmi2Status {
+    run(c, Call::SetFmuState, String::new, |inst| {
+        let snap = snapshot_ref(state)?;
+        inst.restore(snap);
+        Ok(())
+    })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, _state: *mut Fmi2FmuState) -> Fmi2Status {
-    run(c, Call::FreeFmuState, String::new, |_| not_supported("canGetAndSetFMUstate"))
+pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuState) -> Fmi2Status {
+    run(c, Call::FreeFmuState, String::new, |_| {
+        if state.is_null() || (*state).is_null() {
+            return Ok(());
+        }
+        // SAFETY: made by Box::into_raw in fmi2GetFMUstate / fmi2DeSerializeFMUstate.
+        drop(Box::from_raw(*state as *mut Snapshot));
+        *state = std::ptr::null_mut();
+        Ok(())
+    })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-    c: Fmi2Component,
-    _state: Fmi2FmuState,
-    _size: *mut usize,
-) -> Fmi2Status {
-    run(c, Call::SerializedFmuStateSize, String::new, |_| not_supported("canSerializeFMUstate"))
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
+    run(c, Call::SerializedFmuStateSize, String::new, |inst| {
+        let out = slice_mut(size, 1, "size")?;
+        out[0] = inst.serialize(snapshot_ref(state)?).len();
+        Ok(())
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
     c: Fmi2Component,
-    _state: Fmi2FmuState,
-    _bytes: *mut Fmi2Byte,
-    _size: usize,
+    state: Fmi2FmuState,
+    bytes: *mut Fmi2Byte,
+    size: usize,
 ) -> Fmi2Status {
-    run(c, Call::SerializeFmuState, String::new, |_| not_supported("canSerializeFMUstate"))
+    run(c, Call::SerializeFmuState, || format!("size={size}"), |inst| {
+        let data = inst.serialize(snapshot_ref(state)?);
+        if size < data.len() {
+            return Err(Refusal::error(format!("buffer of {size} bytes is too small: {} needed", data.len())));
+        }
+        let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
+        out.copy_from_slice(&data);
+        Ok(())
+    })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     c: Fmi2Component,
-    _bytes: *const Fmi2Byte,
-    _size: usize,
-    _state: *mut Fmi2FmuState,
+    bytes: *const Fmi2Byte,
+    size: usize,
+    state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    run(c, Call::DeSerializeFmuState, String::new, |_| not_supported("canSerializeFMUstate"))
+    run(c, Call::DeSerializeFmuState, || format!("size={size}"), |inst| {
+        let data = slice(bytes as *const u8, size, "serializedState")?;
+        let slot = slice_mut(state, 1, "FMUstate")?;
+        let snap = inst.deserialize(data).map_err(Refusal::error)?;
+        if slot[0].is_null() {
+            slot[0] = Box::into_raw(Box::new(snap)) as Fmi2FmuState;
+        } else {
+            *(slot[0] as *mut Snapshot) = snap;
+        }
+        Ok(())
+    })
 }
 
 // ---------------------------------------------------------------- derivatives
+
+fn not_supported(what: &str) -> CallResult {
+    Err(Refusal::error(format!("{what} is not supported by this FMU (see modelDescription.xml)")))
+}
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
@@ -527,12 +577,19 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     c: Fmi2Component,
-    _vr: *const Fmi2ValueReference,
-    _nvr: usize,
-    _order: *const Fmi2Integer,
-    _value: *const Fmi2Real,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    order: *const Fmi2Integer,
+    value: *const Fmi2Real,
 ) -> Fmi2Status {
-    run(c, Call::SetRealInputDerivatives, String::new, |_| not_supported("canInterpolateInputs"))
+    run(c, Call::SetRealInputDerivatives, || vr_list(vr, nvr), |inst| {
+        let (vrs, orders, values) = (slice(vr, nvr, "vr")?, slice(order, nvr, "order")?, slice(value, nvr, "value")?);
+        for ((&r, &o), &v) in vrs.iter().zip(orders).zip(values) {
+            let var = Real::from_vr(r).ok_or_else(|| unknown("Real", r))?;
+            inst.model.set_input_derivative(var, o, v).map_err(Refusal::error)?;
+        }
+        Ok(())
+    })
 }
 
 #[no_mangle]
@@ -599,7 +656,7 @@ pub unsafe extern "C" fn fmi2GetStatus(c: Fmi2Component, kind: c_int, value: *mu
 pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Real) -> Fmi2Status {
     run(
         c,
-        Call::GetStatus,
+        Call::GetRealStatus,
         || format!("kind={kind}"),
         |inst| {
             let out = slice_mut(value, 1, "value")?;
@@ -618,7 +675,7 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: Fmi2Component, kind: c_int, value:
 pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Integer) -> Fmi2Status {
     run(
         c,
-        Call::GetStatus,
+        Call::GetIntegerStatus,
         || format!("kind={kind}"),
         |_| {
             slice_mut(value, 1, "value")?;
@@ -631,7 +688,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(c: Fmi2Component, kind: c_int, val
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2Boolean) -> Fmi2Status {
     run(
         c,
-        Call::GetStatus,
+        Call::GetBooleanStatus,
         || format!("kind={kind}"),
         |_| {
             let out = slice_mut(value, 1, "value")?;
@@ -651,7 +708,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: Fmi2Component, kind: c_int, val
 pub unsafe extern "C" fn fmi2GetStringStatus(c: Fmi2Component, kind: c_int, value: *mut Fmi2String) -> Fmi2Status {
     run(
         c,
-        Call::GetStatus,
+        Call::GetStringStatus,
         || format!("kind={kind}"),
         |_| {
             slice_mut(value, 1, "value")?;

@@ -3,6 +3,7 @@
 
 use super::logging::{Category, Logger};
 use super::model::Model;
+use super::snapshot::{self, Writer};
 use super::types::Fmi2Status;
 
 /// States of the FMI 2.0 co-simulation state machine. The FMU is synchronous, so
@@ -66,6 +67,10 @@ pub enum Call {
     DoStep,
     CancelStep,
     GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
 }
 
 const fn states(list: &[State]) -> u16 {
@@ -106,7 +111,11 @@ impl Call {
             Call::DoStep => states(&[StepComplete]),
             // Synchronous: there is never a step in progress to cancel.
             Call::CancelStep => 0,
-            Call::GetStatus => states(&[StepComplete, StepFailed, StepCanceled, Terminated]),
+            Call::GetStatus
+            | Call::GetRealStatus
+            | Call::GetIntegerStatus
+            | Call::GetBooleanStatus
+            | Call::GetStringStatus => states(&[StepComplete, StepFailed, Terminated]),
         }
     }
 
@@ -143,6 +152,10 @@ impl Call {
             Call::DoStep => "fmi2DoStep",
             Call::CancelStep => "fmi2CancelStep",
             Call::GetStatus => "fmi2GetStatus",
+            Call::GetRealStatus => "fmi2GetRealStatus",
+            Call::GetIntegerStatus => "fmi2GetIntegerStatus",
+            Call::GetBooleanStatus => "fmi2GetBooleanStatus",
+            Call::GetStringStatus => "fmi2GetStringStatus",
         }
     }
 }
@@ -309,6 +322,71 @@ impl Instance {
                 Err(Refusal::discard(message))
             }
         }
+    }
+}
+
+/// An FMU state (fmi2GetFMUstate): everything that evolves, by value.
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    state: State,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    last_step_status: Fmi2Status,
+    model: Model,
+}
+
+const STATUSES: [Fmi2Status; 5] =
+    [Fmi2Status::Ok, Fmi2Status::Warning, Fmi2Status::Discard, Fmi2Status::Error, Fmi2Status::Fatal];
+
+impl Instance {
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            state: self.state,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            last_step_status: self.last_step_status,
+            model: self.model.clone(),
+        }
+    }
+
+    pub fn restore(&mut self, s: &Snapshot) {
+        self.state = s.state;
+        self.time = s.time;
+        self.start_time = s.start_time;
+        self.stop_time = s.stop_time;
+        self.last_step_status = s.last_step_status;
+        self.model = s.model.clone();
+    }
+
+    pub fn serialize(&self, s: &Snapshot) -> Vec<u8> {
+        let mut w = Writer::default();
+        w.u8(State::ALL.iter().position(|&x| x == s.state).expect("listed") as u8);
+        w.f64(s.time);
+        w.f64(s.start_time);
+        w.bool(s.stop_time.is_some());
+        w.f64(s.stop_time.unwrap_or(0.0));
+        w.u8(STATUSES.iter().position(|&x| x == s.last_step_status).unwrap_or(0) as u8);
+        s.model.encode(&mut w);
+        snapshot::seal(w)
+    }
+
+    /// Reads a serialized state; refuses corrupt, truncated or foreign buffers.
+    pub fn deserialize(&self, bytes: &[u8]) -> Result<Snapshot, String> {
+        let mut r = snapshot::open(bytes)?;
+        let state = *State::ALL
+            .get(r.u8()? as usize)
+            .filter(|&&s| s != State::Fatal)
+            .ok_or("serialized FMU state: bad state machine state")?;
+        let time = r.finite("time")?;
+        let start_time = r.finite("start time")?;
+        let has_stop = r.bool()?;
+        let stop = r.finite("stop time")?;
+        let last_step_status = *STATUSES.get(r.u8()? as usize).ok_or("serialized FMU state: bad status")?;
+        let model = self.model.decode(&mut r)?;
+        r.finish()?;
+        Ok(Snapshot { state, time, start_time, stop_time: has_stop.then_some(stop), last_step_status, model })
     }
 }
 

@@ -9,6 +9,7 @@ pub mod exports;
 pub mod instance;
 pub mod logging;
 pub mod model;
+pub mod snapshot;
 pub mod types;
 pub mod uri;
 

@@ -1,6 +1,7 @@
 //! The coupler model behind the FMI variables: inputs become body states, parameters become a
 //! `Connection`, outputs are read off its `Loads`, and a step advances its state.
 
+use super::snapshot::{Reader, Writer};
 use super::variables::{Causality, Integer, Real, Str, FRICTIONMODEL_ITEMS, SHOULDERMODEL_ITEMS, SYSTEMKIND_ITEMS};
 use crate::physics::presets::BUILTIN_NAMES;
 use crate::physics::{
@@ -248,6 +249,11 @@ pub struct Model {
     initialized: bool,
     /// Loads for the inputs now set (None: inputs or state changed since).
     loads: Option<Loads>,
+    /// First time derivatives of the 24 inputs (fmi2SetRealInputDerivatives), a then b.
+    input_derivatives: [f64; 24],
+    /// User system files as read (path, text): an FMU state carries them, so a restored or
+    /// deserialized state does not depend on the file still being there.
+    system_files: [Option<(String, String)>; 2],
 }
 
 impl Model {
@@ -260,7 +266,8 @@ impl Model {
             .map_err(|e| format!("cannot load the presets from the FMU's resources: {e}"))?;
         let mut reals = [0.0; Real::COUNT];
         for var in Real::ALL {
-            reals[var as usize] = var.info().start;
+            // Outputs have no start value (NaN in the table); their slot is unused.
+            reals[var as usize] = if var.info().causality == Causality::Output { 0.0 } else { var.info().start };
         }
         let mut model = Model {
             resources: resources.to_path_buf(),
@@ -273,6 +280,8 @@ impl Model {
             state: ConnectionState::default(),
             initialized: false,
             loads: None,
+            input_derivatives: [0.0; 24],
+            system_files: [None, None],
         };
         // The getters show the effective defaults of the default systems from the start.
         model.build().map_err(|e| format!("default configuration: {e}"))?;
@@ -282,6 +291,22 @@ impl Model {
 
     pub fn resources(&self) -> &Path {
         &self.resources
+    }
+
+    /// The text of a user system file, read once per path.
+    fn system_file_text(&mut self, side: usize, file: &str) -> Result<String, String> {
+        if let Some((path, text)) = &self.system_files[side] {
+            if path == file {
+                return Ok(text.clone());
+            }
+        }
+        let path = match file.strip_prefix("file:") {
+            Some(_) => super::uri::resource_path(file)?,
+            None => PathBuf::from(file),
+        };
+        let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        self.system_files[side] = Some((file.to_string(), text.clone()));
+        Ok(text)
     }
 
     fn body(&self, side: usize) -> BodyState {
@@ -302,16 +327,13 @@ impl Model {
             (Integer::ASystem, Integer::AShoulderModel, Integer::AFrictionModel, Str::ASystemFile),
             (Integer::BSystem, Integer::BShoulderModel, Integer::BFrictionModel, Str::BSystemFile),
         ][side];
-        let file = &self.strings[file_var as usize];
+        let file = self.strings[file_var as usize].clone();
         let mut preset = if file.is_empty() {
             let k = self.integers[system_var as usize];
             self.presets[(k - 1) as usize].clone()
         } else {
-            let path = match file.strip_prefix("file:") {
-                Some(_) => super::uri::resource_path(file)?,
-                None => PathBuf::from(file),
-            };
-            Preset::from_file(&path).map_err(|e| format!("{}: {e}", file_var.info().name))?
+            let text = self.system_file_text(side, &file).map_err(|e| format!("{}: {e}", file_var.info().name))?;
+            Preset::from_json(&file, &text).map_err(|e| format!("{}: {e}", file_var.info().name))?
         };
         if let AnglingMechanism::AligningShoulder { model, .. } = &mut preset.angling {
             *model = [ShoulderModel::Continuous, ShoulderModel::AsPrinted]
@@ -465,6 +487,8 @@ impl Model {
         let idx = var as usize;
         match slot(var) {
             Slot::Input => {
+                // A value set without a derivative is held over the next step.
+                self.input_derivatives[input_index(var).expect("an input")] = 0.0;
                 if self.reals[idx] != value {
                     self.reals[idx] = value;
                     self.loads = None;
@@ -525,13 +549,198 @@ impl Model {
         self.parameters_changed(phase).inspect_err(|_| self.strings[var as usize] = old)
     }
 
-    /// Advances the connection over a step of length h with the inputs held.
-    pub fn step(&mut self, h: f64) -> Result<(), String> {
-        let loads = *self.loads()?;
-        let connection = self.connection.as_ref().expect("built by loads()");
-        connection.commit(&mut self.state, &loads, loads.dissipated_power_w * h);
-        // With the state committed at these inputs the loads are unchanged (s = s*,
-        // theta_ref = theta), so the cache stays valid.
+    /// fmi2SetRealInputDerivatives: first derivatives of inputs, used to extrapolate them
+    /// linearly over the next step.
+    pub fn set_input_derivative(&mut self, var: Real, order: i32, value: f64) -> Result<(), String> {
+        let name = var.info().name;
+        let k = input_index(var).ok_or_else(|| format!("`{name}` is not an input"))?;
+        if order != 1 {
+            return Err(format!("`{name}`: derivative order {order} refused; this FMU interpolates with order 1"));
+        }
+        if !value.is_finite() {
+            return Err(format!("`{name}`: derivative {value} refused: must be finite"));
+        }
+        self.input_derivatives[k] = value;
         Ok(())
+    }
+
+    /// The inputs moved along their derivatives by tau.
+    fn bodies_at(&self, tau: f64) -> (BodyState, BodyState) {
+        let mut moved = [self.body(0), self.body(1)];
+        for (side, body) in moved.iter_mut().enumerate() {
+            let d = &self.input_derivatives[12 * side..12 * side + 12];
+            body.position += Vector3::new(d[0], d[1], d[2]) * tau;
+            body.roll += d[3] * tau;
+            body.pitch += d[4] * tau;
+            body.yaw += d[5] * tau;
+            body.velocity += Vector3::new(d[6], d[7], d[8]) * tau;
+            body.angular_velocity += Vector3::new(d[9], d[10], d[11]) * tau;
+        }
+        (moved[0], moved[1])
+    }
+
+    /// Advances the connection over a step of length h: inputs held, or extrapolated along
+    /// their derivatives (the dissipated energy is then integrated along the path).
+    pub fn step(&mut self, h: f64) -> Result<(), String> {
+        #[cfg(feature = "fault-injection")]
+        fault_injection::panic_if_armed();
+        if self.input_derivatives.iter().all(|&d| d == 0.0) {
+            let loads = *self.loads()?;
+            let connection = self.connection.as_ref().expect("built by loads()");
+            connection.commit(&mut self.state, &loads, loads.dissipated_power_w * h);
+            // With the state committed at these inputs the loads are unchanged (s = s*,
+            // theta_ref = theta), so the cache stays valid.
+            return Ok(());
+        }
+        self.loads()?;
+        let connection = self.connection.as_ref().expect("built by loads()");
+        let start = self.state;
+        let power = |tau: f64| -> Result<f64, String> {
+            let (a, b) = self.bodies_at(tau);
+            Ok(connection.loads(&start, &a, &b).map_err(|e| e.to_string())?.dissipated_power_w)
+        };
+        // Adaptive Simpson: exact on the smooth pieces of the piecewise-polynomial laws, and
+        // refines only where a kink (slack edge, preload point, table breakpoint) falls.
+        let (p0, pm, p1) = (power(0.0)?, power(0.5 * h)?, power(h)?);
+        let energy = adaptive_simpson(&power, 0.0, h, p0, pm, p1, (p0 + 4.0 * pm + p1) * h / 6.0, 40)?;
+        let (a, b) = self.bodies_at(h);
+        let end = connection.loads(&start, &a, &b).map_err(|e| e.to_string())?;
+        let mut state = start;
+        connection.commit(&mut state, &end, energy);
+        for side in 0..2 {
+            for (k, var) in INPUTS[side].iter().enumerate() {
+                self.reals[*var as usize] += self.input_derivatives[12 * side + k] * h;
+            }
+        }
+        self.state = state;
+        self.loads = None;
+        Ok(())
+    }
+}
+
+/// Integral of f over [a, b] to a relative 1e-12 (absolute 1e-9 J), by adaptive Simpson.
+fn adaptive_simpson(
+    f: &dyn Fn(f64) -> Result<f64, String>,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fm: f64,
+    fb: f64,
+    whole: f64,
+    depth: u32,
+) -> Result<f64, String> {
+    let m = 0.5 * (a + b);
+    let (lm, rm) = (f(0.5 * (a + m))?, f(0.5 * (m + b))?);
+    let left = (fa + 4.0 * lm + fm) * (m - a) / 6.0;
+    let right = (fm + 4.0 * rm + fb) * (b - m) / 6.0;
+    let delta = left + right - whole;
+    if depth == 0 || delta.abs() <= 15.0 * (1e-12 * (left + right).abs() + 1e-9) {
+        return Ok(left + right + delta / 15.0);
+    }
+    Ok(adaptive_simpson(f, a, m, fa, lm, fm, left, depth - 1)? + adaptive_simpson(f, m, b, fm, rm, fb, right, depth - 1)?)
+}
+
+/// Position of an input in INPUTS order (a then b), the index of its derivative.
+fn input_index(var: Real) -> Option<usize> {
+    INPUTS.iter().flatten().position(|&v| v == var)
+}
+
+impl Model {
+    /// Writes everything a restored instance needs (the connection itself is rebuilt from
+    /// the parameters, the built-in presets come from the FMU's resources).
+    pub fn encode(&self, w: &mut Writer) {
+        w.u32(Real::COUNT as u32);
+        self.reals.iter().for_each(|&v| w.f64(v));
+        self.overridden.iter().for_each(|&o| w.bool(o));
+        w.u32(Integer::COUNT as u32);
+        self.integers.iter().for_each(|&i| w.i32(i));
+        w.u32(Str::COUNT as u32);
+        self.strings.iter().for_each(|s| w.str(s));
+        for file in &self.system_files {
+            w.bool(file.is_some());
+            if let Some((path, text)) = file {
+                w.str(path);
+                w.str(text);
+            }
+        }
+        for f in &self.state.friction {
+            w.f64(f.s);
+            w.f64(f.theta_ref_rad);
+        }
+        w.f64(self.state.dissipated_energy_j);
+        w.bool(self.initialized);
+        w.bool(self.connection.is_some());
+        self.input_derivatives.iter().for_each(|&d| w.f64(d));
+    }
+
+    /// Reads a state written by `encode` into a copy of this model (same resources).
+    pub fn decode(&self, r: &mut Reader) -> Result<Model, String> {
+        let count = |r: &mut Reader, n: usize, what: &str| -> Result<(), String> {
+            let got = r.u32()? as usize;
+            if got == n {
+                Ok(())
+            } else {
+                Err(format!("serialized FMU state holds {got} {what} variables, this FMU has {n}"))
+            }
+        };
+        let mut m = self.clone();
+        count(r, Real::COUNT, "Real")?;
+        for var in Real::ALL {
+            m.reals[var as usize] = r.finite(var.info().name)?;
+        }
+        for o in m.overridden.iter_mut() {
+            *o = r.bool()?;
+        }
+        count(r, Integer::COUNT, "Integer")?;
+        for var in Integer::ALL {
+            let v = r.i32()?;
+            // Range-checked by the setter, which also names the variable.
+            m.set_integer(var, v, Phase::Instantiated)?;
+        }
+        count(r, Str::COUNT, "String")?;
+        for s in m.strings.iter_mut() {
+            *s = r.str()?;
+        }
+        for file in m.system_files.iter_mut() {
+            *file = if r.bool()? { Some((r.str()?, r.str()?)) } else { None };
+        }
+        for f in m.state.friction.iter_mut() {
+            f.s = r.finite("friction state")?;
+            f.theta_ref_rad = r.finite("friction reference angle")?;
+            if f.s.abs() > 1.0 {
+                return Err(format!("serialized FMU state: friction state {} outside [-1, 1]", f.s));
+            }
+        }
+        m.state.dissipated_energy_j = r.finite("dissipated energy")?;
+        m.initialized = r.bool()?;
+        let built = r.bool()?;
+        for d in m.input_derivatives.iter_mut() {
+            *d = r.finite("input derivative")?;
+        }
+        m.loads = None;
+        m.connection = None;
+        if built {
+            m.build()?;
+        }
+        Ok(m)
+    }
+}
+
+/// Test builds only: a panic forced inside model code, to prove none crosses the C boundary.
+#[cfg(feature = "fault-injection")]
+pub mod fault_injection {
+    use std::cell::Cell;
+
+    thread_local!(static ARMED: Cell<bool> = const { Cell::new(false) });
+
+    /// The next model step on this thread panics.
+    pub fn arm() {
+        ARMED.with(|a| a.set(true));
+    }
+
+    pub(super) fn panic_if_armed() {
+        if ARMED.with(|a| a.replace(false)) {
+            panic!("fault injection: forced panic in model code");
+        }
     }
 }

@@ -3,9 +3,7 @@
 //! documentation). The model description and the variable table come from the library, which
 //! generated both from modelDescription/variables.toml.
 
-use coupler_draft_gear::fmi2::variables::{
-    Causality, VarInfo, INTEGER_INFO, MODEL_IDENTIFIER, REAL_INFO, STR_INFO,
-};
+use coupler_draft_gear::fmi2::variables::{Causality, VarInfo, INTEGER_INFO, MODEL_IDENTIFIER, REAL_INFO, STR_INFO};
 use coupler_draft_gear::fmi2::MODEL_DESCRIPTION_XML;
 use coupler_draft_gear::physics::presets::{Preset, BUILTIN_NAMES};
 use std::io::Write;
@@ -14,24 +12,14 @@ use std::process::Command;
 use zip::write::SimpleFileOptions;
 
 fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("xtask sits in the workspace")
-        .to_path_buf()
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("xtask sits in the workspace").to_path_buf()
 }
 
 fn build_cdylib(root: &Path) -> PathBuf {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let status = Command::new(cargo)
         .current_dir(root)
-        .args([
-            "build",
-            "--quiet",
-            "--release",
-            "-p",
-            "coupler_draft_gear",
-            "--lib",
-        ])
+        .args(["build", "--quiet", "--release", "-p", "coupler_draft_gear", "--lib"])
         .status()
         .expect("run cargo build");
     assert!(status.success(), "cargo build of the FMU library failed");
@@ -39,27 +27,16 @@ fn build_cdylib(root: &Path) -> PathBuf {
 }
 
 fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
 }
 
-fn rows<T: std::fmt::Debug>(
-    out: &mut String,
-    infos: &[VarInfo<T>],
-    kind: &str,
-    causality: Causality,
-) {
+fn rows<T: std::fmt::Debug>(out: &mut String, infos: &[VarInfo<T>], kind: &str, causality: Causality) {
     for v in infos.iter().filter(|v| v.causality == causality) {
         let start = match causality {
             Causality::Output => String::new(),
             _ => format!("{:?}", v.start),
         };
-        let unit = if v.declared_type.is_empty() {
-            v.unit
-        } else {
-            v.declared_type
-        };
+        let unit = if v.declared_type.is_empty() { v.unit } else { v.declared_type };
         out.push_str(&format!(
             "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
             html_escape(v.name),
@@ -74,11 +51,9 @@ fn rows<T: std::fmt::Debug>(
 
 fn documentation() -> String {
     let mut table = String::new();
-    for (title, causality) in [
-        ("Inputs", Causality::Input),
-        ("Outputs", Causality::Output),
-        ("Parameters", Causality::Parameter),
-    ] {
+    for (title, causality) in
+        [("Inputs", Causality::Input), ("Outputs", Causality::Output), ("Parameters", Causality::Parameter)]
+    {
         table.push_str(&format!(
             "<h3>{title}</h3>\n<table>\n<tr><th>name</th><th>vr</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n"
         ));
@@ -150,10 +125,7 @@ fn package(root: &Path) -> PathBuf {
         zip.write_all(bytes).expect("zip write");
     };
     add("modelDescription.xml", MODEL_DESCRIPTION_XML.as_bytes());
-    add(
-        &format!("binaries/linux64/{MODEL_IDENTIFIER}.so"),
-        &std::fs::read(&so).expect("read the built library"),
-    );
+    add(&format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), &std::fs::read(&so).expect("read the built library"));
     for name in BUILTIN_NAMES {
         let text = Preset::builtin_file(name).expect("built-in preset");
         add(&format!("resources/presets/{name}.json"), text.as_bytes());

@@ -1,0 +1,12 @@
+import pathlib
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+FMU = ROOT / "target" / "fmu" / "CouplerDraftGear.fmu"
+
+
+@pytest.fixture(scope="session")
+def fmu_path():
+    # CI builds the FMU before the tests; a missing FMU is a failure, not a skip.
+    assert FMU.is_file(), f"{FMU} is missing: run scripts/build-fmu.sh"
+    return FMU
