@@ -28,7 +28,11 @@ fn main() {
         };
         let s = state.get_or_insert_with(|| connection.initial_state(&a, &b).expect("geometry"));
         let loads = connection.step_held(s, &a, &b, v[0]).expect("geometry");
-        writeln!(out, "{:e} {:e} {:e} {:e}", loads.coupler_force_n, loads.force_n[0].x, loads.moment_nm[0].z, s.dissipated_energy_j)
-            .unwrap();
+        writeln!(
+            out,
+            "{:e} {:e} {:e} {:e}",
+            loads.coupler_force_n, loads.force_n[0].x, loads.moment_nm[0].z, s.dissipated_energy_j
+        )
+        .unwrap();
     }
 }

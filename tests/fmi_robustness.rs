@@ -170,6 +170,26 @@ fn table() -> Vec<(&'static str, Invoke, &'static [S])> {
             },
             SET,
         ),
+        (
+            "fmi2GetDirectionalDerivative",
+            |f| {
+                let (out, inp, seed) = (Real::CouplerLength.info().vr, Real::BX.info().vr, 1.0);
+                let _ = out;
+                let unknown = Real::CouplerCompression.info().vr;
+                let mut d = 0.0;
+                unsafe { fmi2GetDirectionalDerivative(f.c, &unknown, 1, &inp, 1, &seed, &mut d) }
+            },
+            READ,
+        ),
+        (
+            "fmi2GetRealOutputDerivatives",
+            |f| {
+                let (vr, order) = (Real::CouplerDissipatedEnergy.info().vr, 1);
+                let mut d = 0.0;
+                unsafe { fmi2GetRealOutputDerivatives(f.c, &vr, 1, &order, &mut d) }
+            },
+            &[StepComplete, StepFailed, Terminated],
+        ),
         ("fmi2DoStep", |f| f.do_step(0.0, 0.001), &[StepComplete]),
         ("fmi2CancelStep", |f| unsafe { fmi2CancelStep(f.c) }, &[]),
         (
@@ -218,7 +238,10 @@ fn every_function_in_every_state() {
             let fmu = reach(state);
             let status = invoke(&fmu);
             if allowed.contains(&state) {
-                assert_eq!(status, Fmi2Status::Ok, "{name} in {state:?}: {:?}", fmu.log());
+                // In stepFailed the inputs are the impossible geometry that failed the step:
+                // functions that need the loads refuse for that reason, not for the state.
+                let geometry = state == S::StepFailed && fmu.last_message().contains("impossible geometry");
+                assert!(status == Fmi2Status::Ok || geometry, "{name} in {state:?}: {:?}", fmu.log());
             } else {
                 assert_eq!(status, Fmi2Status::Error, "{name} must be refused in {state:?}");
                 let msg = fmu.last_message();
@@ -284,12 +307,16 @@ fn instantiate_refuses_bad_requests_with_a_log_line() {
     let presets = dir.join("presets");
     std::fs::create_dir_all(&presets).unwrap();
     for name in ["DFC_E100", "QKX100_13A", "Rigid"] {
-        let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/presets").join(format!("{name}.json"));
+        let src =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/presets").join(format!("{name}.json"));
         std::fs::copy(src, presets.join(format!("{name}.json"))).unwrap();
     }
     let text = std::fs::read_to_string(presets.join("QKX100_13A.json")).unwrap();
-    std::fs::write(presets.join("QKX100_13A.json"), text.replace("\"shiftVelocity_mps\": 0.1", "\"shiftVelocity_mps\": -0.1"))
-        .unwrap();
+    std::fs::write(
+        presets.join("QKX100_13A.json"),
+        text.replace("\"shiftVelocity_mps\": 0.1", "\"shiftVelocity_mps\": -0.1"),
+    )
+    .unwrap();
     let (fmu, log) = Fmu::try_new("x", GUID, &format!("file://{}", dir.display()), FMI2_COSIMULATION);
     assert!(fmu.is_none());
     let msg = &log.last().unwrap().2;
@@ -427,7 +454,8 @@ fn serialized_state_continues_bit_identically_in_a_new_process() {
     if let Ok(dir) = std::env::var(CHILD_ENV) {
         // Child: a fresh process deserializes and continues.
         let dir = std::path::PathBuf::from(dir);
-        let bytes: Vec<Fmi2Byte> = std::fs::read(dir.join("state.bin")).unwrap().into_iter().map(|b| b as Fmi2Byte).collect();
+        let bytes: Vec<Fmi2Byte> =
+            std::fs::read(dir.join("state.bin")).unwrap().into_iter().map(|b| b as Fmi2Byte).collect();
         let fmu = Fmu::new("child");
         let mut s = null_mut();
         assert_eq!(unsafe { fmi2DeSerializeFMUstate(fmu.c, bytes.as_ptr(), bytes.len(), &mut s) }, Fmi2Status::Ok);
@@ -550,8 +578,13 @@ fn input_derivatives_give_the_exact_energy_of_a_ramp_over_one_large_step() {
     let conn = Connection::new(ConnectionParams::symmetric(&dfc)).unwrap();
     let gear = conn.gear();
     let s_end = speed * h;
-    let mut grid: Vec<f64> =
-        gear.loading().breakpoints().chain(gear.unloading().breakpoints()).map(|(s, _)| s).filter(|&s| s < s_end).collect();
+    let mut grid: Vec<f64> = gear
+        .loading()
+        .breakpoints()
+        .chain(gear.unloading().breakpoints())
+        .map(|(s, _)| s)
+        .filter(|&s| s < s_end)
+        .collect();
     grid.push(s_end);
     grid.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let band = |s: f64| 0.5 * (gear.loading().eval(s) - gear.unloading().eval(s));
@@ -638,4 +671,160 @@ fn debug_logging_switches_call_logging_by_category() {
     let cats = [bad.as_ptr()];
     assert_eq!(unsafe { fmi2SetDebugLogging(fmu.c, 1, 1, cats.as_ptr()) }, Fmi2Status::Error);
     assert!(fmu.last_message().contains("logNonsense"));
+}
+
+/// Central differences with Richardson extrapolation of every output along input k.
+fn fd_column(fmu: &Fmu, u: &[f64], k: usize, step: f64) -> Vec<f64> {
+    let outs = outputs();
+    let at = |dx: f64| {
+        let mut v = u.to_vec();
+        v[k] += dx;
+        assert_eq!(fmu.set_reals(&INPUTS, &v), Fmi2Status::Ok);
+        let (status, y) = fmu.get_reals(&outs);
+        assert_eq!(status, Fmi2Status::Ok, "{:?}", fmu.log());
+        y
+    };
+    let d = |t: f64| -> Vec<f64> { at(t).iter().zip(at(-t)).map(|(p, m)| (p - m) / (2.0 * t)).collect() };
+    let (d1, d2) = (d(step), d(2.0 * step));
+    fmu.set_reals(&INPUTS, u);
+    d1.iter().zip(d2).map(|(a, b)| (4.0 * a - b) / 3.0).collect()
+}
+
+#[test]
+fn directional_derivatives_match_finite_differences() {
+    let mut rng = Rng::new(5);
+    let outs = outputs();
+    let out_vrs: Vec<u32> = outs.iter().map(|v| v.info().vr).collect();
+    let in_vrs: Vec<u32> = INPUTS.iter().map(|v| v.info().vr).collect();
+    let mut worst: f64 = 0.0;
+    let mut checked = 0;
+    for (systems, x0) in [([1, 1], 0.045), ([2, 2], 0.035), ([1, 2], -0.03)] {
+        for _ in 0..12 {
+            // Buff or draft well inside a table segment, rates inside the band, small angles,
+            // a little roll and pitch: away from every kink.
+            let mut u = vec![0.0; 24];
+            u[12] = -17.312 + x0 + rng.uniform(-0.004, 0.004);
+            u[13] = rng.uniform(-0.01, 0.01);
+            u[14] = rng.uniform(-0.01, 0.01);
+            for k in [3, 4, 5, 15, 16, 17] {
+                u[k] = rng.uniform(-0.004, 0.004);
+            }
+            for k in [6, 7, 8, 18, 19, 20] {
+                u[k] = rng.uniform(-0.03, 0.03);
+            }
+            for k in [9, 10, 11, 21, 22, 23] {
+                u[k] = rng.uniform(-0.005, 0.005);
+            }
+            // A fresh instance per sample: initialized at u, the stick-slip pairs hold s = 0,
+            // away from their limits.
+            let fmu = Fmu::initialized("jacobian", |f| {
+                f.set_integer(Integer::ASystem, systems[0]);
+                f.set_integer(Integer::BSystem, systems[1]);
+                assert_eq!(f.set_reals(&INPUTS, &u), Fmi2Status::Ok);
+            });
+            // Skip samples with a table breakpoint of the gear within the stencil: the
+            // tangent along b.x must be the same 3e-4 m either side.
+            let slope = |dx: f64| {
+                let mut v = u.clone();
+                v[12] += dx;
+                fmu.set_reals(&INPUTS, &v);
+                let (unk, known, seed) = (Real::CouplerForce.info().vr, Real::BX.info().vr, 1.0);
+                let mut d = 0.0;
+                unsafe { fmi2GetDirectionalDerivative(fmu.c, &unk, 1, &known, 1, &seed, &mut d) };
+                d
+            };
+            let (lo, mid, hi) = (slope(-3e-4), slope(0.0), slope(3e-4));
+            if (lo - mid).abs() > 1e-6 * mid.abs() || (hi - mid).abs() > 1e-6 * mid.abs() {
+                continue;
+            }
+            assert_eq!(fmu.set_reals(&INPUTS, &u), Fmi2Status::Ok);
+            // Commit so the stick-slip pairs hold a state; then read the tangent.
+            assert_eq!(fmu.do_step(current_time(&fmu), 1e-3), Fmi2Status::Ok);
+            checked += 1;
+            for k in 0..24 {
+                let mut seed = [0.0; 24];
+                seed[k] = 1.0;
+                let mut jac = vec![0.0; outs.len()];
+                let status = unsafe {
+                    fmi2GetDirectionalDerivative(
+                        fmu.c,
+                        out_vrs.as_ptr(),
+                        out_vrs.len(),
+                        in_vrs.as_ptr(),
+                        24,
+                        seed.as_ptr(),
+                        jac.as_mut_ptr(),
+                    )
+                };
+                assert_eq!(status, Fmi2Status::Ok, "{:?}", fmu.log());
+                let step = if k % 6 < 3 && k % 12 < 6 { 1e-4 } else { 1e-5 };
+                let fd = fd_column(&fmu, &u, k, step);
+                for (i, var) in outs.iter().enumerate() {
+                    let name = var.info().name;
+                    let scale = if name.contains(".F")
+                        || name.contains(".M")
+                        || name.contains("force")
+                        || name.contains("Torque")
+                        || name.contains("Power")
+                    {
+                        1e3
+                    } else {
+                        1e-3
+                    };
+                    let err = (jac[i] - fd[i]).abs() / fd[i].abs().max(scale);
+                    worst = worst.max(err);
+                    assert!(
+                        err < 1e-6,
+                        "{systems:?}: d {name} / d {}: analytic {} vs FD {} (rel {err:e}) at {u:?}",
+                        INPUTS[k].info().name,
+                        jac[i],
+                        fd[i]
+                    );
+                }
+            }
+        }
+    }
+    eprintln!("largest relative error of the C-API Jacobian against finite differences: {worst:e} ({checked} states)");
+    assert!(checked >= 15, "too few samples away from kinks: {checked}");
+}
+
+fn current_time(fmu: &Fmu) -> f64 {
+    let mut t = 0.0;
+    unsafe { fmi2GetRealStatus(fmu.c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) };
+    t
+}
+
+#[test]
+fn output_derivatives_are_the_tangent_along_the_input_derivatives() {
+    let fmu = Fmu::initialized("outder", qkx);
+    let u = [(Real::BX, -17.312 + 0.03), (Real::BVx, 0.02), (Real::BYaw, 0.002), (Real::BWz, 0.001)];
+    for (v, x) in u {
+        fmu.set_real(v, x);
+    }
+    fmu.do_step(0.0, 1e-3);
+    let (order, rates) = (1, [0.02, 0.5, 0.001, -0.02]);
+    for ((v, _), r) in u.iter().zip(rates) {
+        let vr = v.info().vr;
+        assert_eq!(unsafe { fmi2SetRealInputDerivatives(fmu.c, &vr, 1, &order, &r) }, Fmi2Status::Ok);
+    }
+    let outs = [Real::CouplerForce, Real::AMz, Real::BFrictionForce, Real::CouplerDissipatedEnergy];
+    let vrs: Vec<u32> = outs.iter().map(|v| v.info().vr).collect();
+    let orders = [1; 4];
+    let mut der = [0.0; 4];
+    assert_eq!(
+        unsafe { fmi2GetRealOutputDerivatives(fmu.c, vrs.as_ptr(), 4, orders.as_ptr(), der.as_mut_ptr()) },
+        Fmi2Status::Ok
+    );
+    // Against the directional derivative with the rates as seed, and the energy's rate = power.
+    let known: Vec<u32> = u.iter().map(|(v, _)| v.info().vr).collect();
+    let mut dd = [0.0; 3];
+    unsafe { fmi2GetDirectionalDerivative(fmu.c, vrs.as_ptr(), 3, known.as_ptr(), 4, rates.as_ptr(), dd.as_mut_ptr()) };
+    assert_eq!(&der[..3], &dd);
+    assert!(der[0].abs() > 0.0);
+    assert_eq!(der[3], fmu.get_real(Real::CouplerDissipatedPower));
+    let two = [2];
+    assert_eq!(
+        unsafe { fmi2GetRealOutputDerivatives(fmu.c, vrs.as_ptr(), 1, two.as_ptr(), der.as_mut_ptr()) },
+        Fmi2Status::Error
+    );
 }

@@ -91,7 +91,7 @@ fn phase(state: State) -> Phase {
     }
 }
 
-fn unknown(kind: &str, vr: u32) -> Refusal {
+fn unknown_vr(kind: &str, vr: u32) -> Refusal {
     Refusal::error(format!("unknown {kind} value reference {vr}"))
 }
 
@@ -288,7 +288,7 @@ pub unsafe extern "C" fn fmi2GetReal(
         |inst| {
             let (vrs, out) = (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
             for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
-                let var = Real::from_vr(r).ok_or_else(|| unknown("Real", r))?;
+                let var = Real::from_vr(r).ok_or_else(|| unknown_vr("Real", r))?;
                 *slot = inst.model.get_real(var).map_err(|e| Refusal::error(format!("`{}`: {e}", var.info().name)))?;
             }
             Ok(())
@@ -310,7 +310,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
         |inst| {
             let (vrs, out) = (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
             for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
-                *slot = inst.model.get_integer(Integer::from_vr(r).ok_or_else(|| unknown("Integer", r))?);
+                *slot = inst.model.get_integer(Integer::from_vr(r).ok_or_else(|| unknown_vr("Integer", r))?);
             }
             Ok(())
         },
@@ -332,7 +332,7 @@ pub unsafe extern "C" fn fmi2GetBoolean(
             let (vrs, _) = (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?);
             // The FMU has no Boolean variables.
             match vrs.first() {
-                Some(&r) => Err(unknown("Boolean", r)),
+                Some(&r) => Err(unknown_vr("Boolean", r)),
                 None => Ok(()),
             }
         },
@@ -355,7 +355,7 @@ pub unsafe extern "C" fn fmi2GetString(
             // The returned pointers stay valid until the next fmi2GetString on this instance.
             inst.returned_strings.clear();
             for &r in vrs {
-                let var = Str::from_vr(r).ok_or_else(|| unknown("String", r))?;
+                let var = Str::from_vr(r).ok_or_else(|| unknown_vr("String", r))?;
                 let text = CString::new(inst.model.get_string(var)).unwrap_or_default();
                 inst.returned_strings.push(text);
             }
@@ -382,7 +382,7 @@ pub unsafe extern "C" fn fmi2SetReal(
             let (vrs, values) = (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
             let phase = phase(inst.state);
             for (&r, &v) in vrs.iter().zip(values) {
-                let var = Real::from_vr(r).ok_or_else(|| unknown("Real", r))?;
+                let var = Real::from_vr(r).ok_or_else(|| unknown_vr("Real", r))?;
                 inst.model.set_real(var, v, phase).map_err(Refusal::error)?;
             }
             Ok(())
@@ -405,7 +405,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
             let (vrs, values) = (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
             let phase = phase(inst.state);
             for (&r, &v) in vrs.iter().zip(values) {
-                let var = Integer::from_vr(r).ok_or_else(|| unknown("Integer", r))?;
+                let var = Integer::from_vr(r).ok_or_else(|| unknown_vr("Integer", r))?;
                 inst.model.set_integer(var, v, phase).map_err(Refusal::error)?;
             }
             Ok(())
@@ -427,7 +427,7 @@ pub unsafe extern "C" fn fmi2SetBoolean(
         |_| {
             let (vrs, _) = (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
             match vrs.first() {
-                Some(&r) => Err(unknown("Boolean", r)),
+                Some(&r) => Err(unknown_vr("Boolean", r)),
                 None => Ok(()),
             }
         },
@@ -449,7 +449,7 @@ pub unsafe extern "C" fn fmi2SetString(
             let (vrs, values) = (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?);
             let phase = phase(inst.state);
             for (&r, &p) in vrs.iter().zip(values) {
-                let var = Str::from_vr(r).ok_or_else(|| unknown("String", r))?;
+                let var = Str::from_vr(r).ok_or_else(|| unknown_vr("String", r))?;
                 let text = c_str(p)
                     .ok_or_else(|| Refusal::error(format!("`{}`: value is NULL or not UTF-8", var.info().name)))?;
                 inst.model.set_string(var, text, phase).map_err(Refusal::error)?;
@@ -509,7 +509,11 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: Fmi2Component, state: *mut Fmi2FmuS
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: Fmi2Component, state: Fmi2FmuState, size: *mut usize) -> Fmi2Status {
+pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
+    c: Fmi2Component,
+    state: Fmi2FmuState,
+    size: *mut usize,
+) -> Fmi2Status {
     run(c, Call::SerializedFmuStateSize, String::new, |inst| {
         let out = slice_mut(size, 1, "size")?;
         out[0] = inst.serialize(snapshot_ref(state)?).len();
@@ -524,15 +528,20 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     bytes: *mut Fmi2Byte,
     size: usize,
 ) -> Fmi2Status {
-    run(c, Call::SerializeFmuState, || format!("size={size}"), |inst| {
-        let data = inst.serialize(snapshot_ref(state)?);
-        if size < data.len() {
-            return Err(Refusal::error(format!("buffer of {size} bytes is too small: {} needed", data.len())));
-        }
-        let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
-        out.copy_from_slice(&data);
-        Ok(())
-    })
+    run(
+        c,
+        Call::SerializeFmuState,
+        || format!("size={size}"),
+        |inst| {
+            let data = inst.serialize(snapshot_ref(state)?);
+            if size < data.len() {
+                return Err(Refusal::error(format!("buffer of {size} bytes is too small: {} needed", data.len())));
+            }
+            let out = slice_mut(bytes as *mut u8, data.len(), "serializedState")?;
+            out.copy_from_slice(&data);
+            Ok(())
+        },
+    )
 }
 
 #[no_mangle]
@@ -542,36 +551,52 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     state: *mut Fmi2FmuState,
 ) -> Fmi2Status {
-    run(c, Call::DeSerializeFmuState, || format!("size={size}"), |inst| {
-        let data = slice(bytes as *const u8, size, "serializedState")?;
-        let slot = slice_mut(state, 1, "FMUstate")?;
-        let snap = inst.deserialize(data).map_err(Refusal::error)?;
-        if slot[0].is_null() {
-            slot[0] = Box::into_raw(Box::new(snap)) as Fmi2FmuState;
-        } else {
-            *(slot[0] as *mut Snapshot) = snap;
-        }
-        Ok(())
-    })
+    run(
+        c,
+        Call::DeSerializeFmuState,
+        || format!("size={size}"),
+        |inst| {
+            let data = slice(bytes as *const u8, size, "serializedState")?;
+            let slot = slice_mut(state, 1, "FMUstate")?;
+            let snap = inst.deserialize(data).map_err(Refusal::error)?;
+            if slot[0].is_null() {
+                slot[0] = Box::into_raw(Box::new(snap)) as Fmi2FmuState;
+            } else {
+                *(slot[0] as *mut Snapshot) = snap;
+            }
+            Ok(())
+        },
+    )
 }
 
 // ---------------------------------------------------------------- derivatives
 
-fn not_supported(what: &str) -> CallResult {
-    Err(Refusal::error(format!("{what} is not supported by this FMU (see modelDescription.xml)")))
-}
-
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: Fmi2Component,
-    _unknown: *const Fmi2ValueReference,
-    _n_unknown: usize,
-    _known: *const Fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const Fmi2Real,
-    _dv_unknown: *mut Fmi2Real,
+    unknown: *const Fmi2ValueReference,
+    n_unknown: usize,
+    known: *const Fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const Fmi2Real,
+    dv_unknown: *mut Fmi2Real,
 ) -> Fmi2Status {
-    run(c, Call::GetDirectionalDerivative, String::new, |_| not_supported("providesDirectionalDerivative"))
+    run(
+        c,
+        Call::GetDirectionalDerivative,
+        || format!("nUnknown={n_unknown}, nKnown={n_known}"),
+        |inst| {
+            let vars = |vr: *const Fmi2ValueReference, n: usize, what: &str| -> Result<Vec<Real>, Refusal> {
+                slice(vr, n, what)?.iter().map(|&r| Real::from_vr(r).ok_or_else(|| unknown_vr("Real", r))).collect()
+            };
+            let (unknowns, knowns) = (vars(unknown, n_unknown, "vUnknown_ref")?, vars(known, n_known, "vKnown_ref")?);
+            let seed = slice(dv_known, n_known, "dvKnown")?;
+            let out = slice_mut(dv_unknown, n_unknown, "dvUnknown")?;
+            let values = inst.model.directional_derivative(&unknowns, &knowns, seed).map_err(Refusal::error)?;
+            out.copy_from_slice(&values);
+            Ok(())
+        },
+    )
 }
 
 #[no_mangle]
@@ -582,25 +607,44 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     order: *const Fmi2Integer,
     value: *const Fmi2Real,
 ) -> Fmi2Status {
-    run(c, Call::SetRealInputDerivatives, || vr_list(vr, nvr), |inst| {
-        let (vrs, orders, values) = (slice(vr, nvr, "vr")?, slice(order, nvr, "order")?, slice(value, nvr, "value")?);
-        for ((&r, &o), &v) in vrs.iter().zip(orders).zip(values) {
-            let var = Real::from_vr(r).ok_or_else(|| unknown("Real", r))?;
-            inst.model.set_input_derivative(var, o, v).map_err(Refusal::error)?;
-        }
-        Ok(())
-    })
+    run(
+        c,
+        Call::SetRealInputDerivatives,
+        || vr_list(vr, nvr),
+        |inst| {
+            let (vrs, orders, values) =
+                (slice(vr, nvr, "vr")?, slice(order, nvr, "order")?, slice(value, nvr, "value")?);
+            for ((&r, &o), &v) in vrs.iter().zip(orders).zip(values) {
+                let var = Real::from_vr(r).ok_or_else(|| unknown_vr("Real", r))?;
+                inst.model.set_input_derivative(var, o, v).map_err(Refusal::error)?;
+            }
+            Ok(())
+        },
+    )
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: Fmi2Component,
-    _vr: *const Fmi2ValueReference,
-    _nvr: usize,
-    _order: *const Fmi2Integer,
-    _value: *mut Fmi2Real,
+    vr: *const Fmi2ValueReference,
+    nvr: usize,
+    order: *const Fmi2Integer,
+    value: *mut Fmi2Real,
 ) -> Fmi2Status {
-    run(c, Call::GetRealOutputDerivatives, String::new, |_| not_supported("maxOutputDerivativeOrder > 0"))
+    run(
+        c,
+        Call::GetRealOutputDerivatives,
+        || vr_list(vr, nvr),
+        |inst| {
+            let (vrs, orders, out) =
+                (slice(vr, nvr, "vr")?, slice(order, nvr, "order")?, slice_mut(value, nvr, "value")?);
+            for ((&r, &o), slot) in vrs.iter().zip(orders).zip(out.iter_mut()) {
+                let var = Real::from_vr(r).ok_or_else(|| unknown_vr("Real", r))?;
+                *slot = inst.model.output_derivative(var, o).map_err(Refusal::error)?;
+            }
+            Ok(())
+        },
+    )
 }
 
 // ---------------------------------------------------------------- stepping

@@ -3,12 +3,12 @@
 
 use super::snapshot::{Reader, Writer};
 use super::variables::{Causality, Integer, Real, Str, FRICTIONMODEL_ITEMS, SHOULDERMODEL_ITEMS, SYSTEMKIND_ITEMS};
+use crate::physics::kinematics::BODY_INPUTS;
 use crate::physics::presets::BUILTIN_NAMES;
 use crate::physics::{
     AnglingMechanism, BodyState, Connection, ConnectionParams, ConnectionState, FrictionModel, Loads, Preset,
     ShoulderModel,
 };
-use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
 /// Which life-cycle phase a value is set in (what may be set depends on it).
@@ -309,16 +309,12 @@ impl Model {
         Ok(text)
     }
 
+    fn inputs(&self, side: usize) -> [f64; BODY_INPUTS] {
+        INPUTS[side].map(|var| self.reals[var as usize])
+    }
+
     fn body(&self, side: usize) -> BodyState {
-        let v = INPUTS[side].map(|var| self.reals[var as usize]);
-        BodyState {
-            position: Vector3::new(v[0], v[1], v[2]),
-            roll: v[3],
-            pitch: v[4],
-            yaw: v[5],
-            velocity: Vector3::new(v[6], v[7], v[8]),
-            angular_velocity: Vector3::new(v[9], v[10], v[11]),
-        }
+        BodyState::from_array(&self.inputs(side))
     }
 
     /// One side's system: preset or user file, the chosen laws, the user's overrides.
@@ -428,23 +424,7 @@ impl Model {
     pub fn get_real(&mut self, var: Real) -> Result<f64, String> {
         let value = match slot(var) {
             Slot::Output(Output::DissipatedEnergy) => self.state.dissipated_energy_j,
-            Slot::Output(out) => {
-                let l = self.loads()?;
-                match out {
-                    Output::Force(i, k) => l.force_n[i][k],
-                    Output::Moment(i, k) => l.moment_nm[i][k],
-                    Output::CouplerForce => l.coupler_force_n,
-                    Output::Compression => l.compression_m,
-                    Output::CompressionRate => l.compression_rate_mps,
-                    Output::Angle(i) => l.angle_rad[i],
-                    Output::VerticalAngle(i) => l.vertical_angle_rad[i],
-                    Output::AlignTorque(i) => l.align_torque_nm[i],
-                    Output::FrictionForce(i) => l.friction_force_n[i],
-                    Output::GearTravel(i) => l.gear_travel_m[i],
-                    Output::DissipatedPower => l.dissipated_power_w,
-                    Output::DissipatedEnergy => unreachable!("handled above"),
-                }
-            }
+            Slot::Output(out) => output_value(out, self.loads()?),
             Slot::Preset(..) => {
                 // Effective value: the override or the preset's (for the system now chosen).
                 self.connection()?;
@@ -549,6 +529,74 @@ impl Model {
         self.parameters_changed(phase).inspect_err(|_| self.strings[var as usize] = old)
     }
 
+    /// The derivatives of the outputs along an input direction (24 values, INPUTS order),
+    /// the friction state held: the analytic tangent of the connection.
+    fn tangent(&mut self, direction: &[f64; 24]) -> Result<Loads, String> {
+        self.loads()?;
+        let (a, b) = (self.body(0), self.body(1));
+        let da = BodyState::from_array(direction[..BODY_INPUTS].try_into().expect("12"));
+        let db = BodyState::from_array(direction[BODY_INPUTS..].try_into().expect("12"));
+        let connection = self.connection.as_ref().expect("built by loads()");
+        let tangent = if self.initialized {
+            connection.loads_derivative(&self.state, &a, &b, &da, &db)
+        } else {
+            // During initialization the stick-slip pairs are released at the current angles
+            // whatever the inputs: their force is identically zero, and so is its derivative.
+            let mut params = connection.params().clone();
+            for side in params.sides.iter_mut() {
+                if side.system.friction.as_ref().is_some_and(|f| f.model == FrictionModel::StickSlip) {
+                    side.system.friction = None;
+                }
+            }
+            let released = Connection::new(params).map_err(|e| e.0)?;
+            released.loads_derivative(&self.state, &a, &b, &da, &db)
+        };
+        Ok(tangent.map_err(|e| e.to_string())?.1)
+    }
+
+    /// fmi2GetDirectionalDerivative: d(unknowns) = J d(knowns), knowns inputs, unknowns outputs.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[Real],
+        knowns: &[Real],
+        seed: &[f64],
+    ) -> Result<Vec<f64>, String> {
+        let mut direction = [0.0; 24];
+        for (&var, &dv) in knowns.iter().zip(seed) {
+            let k = input_index(var).ok_or_else(|| format!("known `{}` is not an input", var.info().name))?;
+            if !dv.is_finite() {
+                return Err(format!("seed for `{}` is not finite", var.info().name));
+            }
+            direction[k] += dv;
+        }
+        let tangent = self.tangent(&direction)?;
+        unknowns
+            .iter()
+            .map(|&var| match slot(var) {
+                // The energy is a state: no direct dependence on the inputs.
+                Slot::Output(Output::DissipatedEnergy) => Ok(0.0),
+                Slot::Output(out) => Ok(output_value(out, &tangent)),
+                _ => Err(format!("unknown `{}` is not an output", var.info().name)),
+            })
+            .collect()
+    }
+
+    /// fmi2GetRealOutputDerivatives, order 1: dy/dt = J du/dt with du/dt the input derivatives.
+    pub fn output_derivative(&mut self, var: Real, order: i32) -> Result<f64, String> {
+        let name = var.info().name;
+        if order != 1 {
+            return Err(format!("`{name}`: derivative order {order} refused (maxOutputDerivativeOrder = 1)"));
+        }
+        match slot(var) {
+            Slot::Output(Output::DissipatedEnergy) => Ok(self.loads()?.dissipated_power_w),
+            Slot::Output(out) => {
+                let direction = self.input_derivatives;
+                Ok(output_value(out, &self.tangent(&direction)?))
+            }
+            _ => Err(format!("`{name}` is not an output")),
+        }
+    }
+
     /// fmi2SetRealInputDerivatives: first derivatives of inputs, used to extrapolate them
     /// linearly over the next step.
     pub fn set_input_derivative(&mut self, var: Real, order: i32, value: f64) -> Result<(), String> {
@@ -566,17 +614,11 @@ impl Model {
 
     /// The inputs moved along their derivatives by tau.
     fn bodies_at(&self, tau: f64) -> (BodyState, BodyState) {
-        let mut moved = [self.body(0), self.body(1)];
-        for (side, body) in moved.iter_mut().enumerate() {
-            let d = &self.input_derivatives[12 * side..12 * side + 12];
-            body.position += Vector3::new(d[0], d[1], d[2]) * tau;
-            body.roll += d[3] * tau;
-            body.pitch += d[4] * tau;
-            body.yaw += d[5] * tau;
-            body.velocity += Vector3::new(d[6], d[7], d[8]) * tau;
-            body.angular_velocity += Vector3::new(d[9], d[10], d[11]) * tau;
-        }
-        (moved[0], moved[1])
+        let moved = |side: usize| {
+            let (u, d) = (self.inputs(side), &self.input_derivatives[BODY_INPUTS * side..]);
+            BodyState::from_array(&std::array::from_fn(|k| u[k] + d[k] * tau))
+        };
+        (moved(0), moved(1))
     }
 
     /// Advances the connection over a step of length h: inputs held, or extrapolated along
@@ -637,7 +679,26 @@ fn adaptive_simpson(
     if depth == 0 || delta.abs() <= 15.0 * (1e-12 * (left + right).abs() + 1e-9) {
         return Ok(left + right + delta / 15.0);
     }
-    Ok(adaptive_simpson(f, a, m, fa, lm, fm, left, depth - 1)? + adaptive_simpson(f, m, b, fm, rm, fb, right, depth - 1)?)
+    Ok(adaptive_simpson(f, a, m, fa, lm, fm, left, depth - 1)?
+        + adaptive_simpson(f, m, b, fm, rm, fb, right, depth - 1)?)
+}
+
+/// An output's value in the loads (dissipatedEnergy lives in the state, not the loads).
+fn output_value(out: Output, l: &Loads) -> f64 {
+    match out {
+        Output::Force(i, k) => l.force_n[i][k],
+        Output::Moment(i, k) => l.moment_nm[i][k],
+        Output::CouplerForce => l.coupler_force_n,
+        Output::Compression => l.compression_m,
+        Output::CompressionRate => l.compression_rate_mps,
+        Output::Angle(i) => l.angle_rad[i],
+        Output::VerticalAngle(i) => l.vertical_angle_rad[i],
+        Output::AlignTorque(i) => l.align_torque_nm[i],
+        Output::FrictionForce(i) => l.friction_force_n[i],
+        Output::GearTravel(i) => l.gear_travel_m[i],
+        Output::DissipatedPower => l.dissipated_power_w,
+        Output::DissipatedEnergy => unreachable!("a state, read from ConnectionState"),
+    }
 }
 
 /// Position of an input in INPUTS order (a then b), the index of its derivative.

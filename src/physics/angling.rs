@@ -3,6 +3,9 @@
 //!
 //! theta is the horizontal angle of the rod relative to the carbody; every torque T here
 //! has the sign of theta, and the torque ON THE ROD at that side is tau = -T - R_f f.
+//! The laws are generic over the scalar (f64, or dual numbers for their derivatives).
+
+use super::dual::Scalar;
 
 /// Which law the aligning shoulder follows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -42,33 +45,36 @@ pub enum AnglingMechanism {
     Stop { free_angle_rad: f64, arm_m: f64, stiffness_n_per_rad: f64 },
 }
 
-/// Torque T (sign of theta) and its derivatives dT/dtheta, dT/dF at (theta, F).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct AligningTorque {
-    pub torque_nm: f64,
-    pub d_theta: f64,
-    pub d_force: f64,
+/// Torque T (sign of theta) at (theta, F), on `f64` or on dual numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AligningTorque<S = f64> {
+    pub torque_nm: S,
+}
+
+// Only for f64, so that `AligningTorque::default()` needs no type annotation.
+impl Default for AligningTorque<f64> {
+    #[inline]
+    fn default() -> Self {
+        AligningTorque { torque_nm: 0.0 }
+    }
 }
 
 impl AnglingMechanism {
-    /// T(theta, F) with F the gear force (buff > 0).
+    /// T(theta, F) with F the gear force (buff > 0). The branches are decided on the values;
+    /// constants multiply from the right (the same floating-point results as before).
     #[inline]
-    pub fn torque(&self, theta: f64, force_n: f64) -> AligningTorque {
-        let sign = theta.signum();
+    pub fn torque<S: Scalar>(&self, theta: S, force_n: S) -> AligningTorque<S> {
+        let sign = theta.re().signum();
         let a = theta.abs();
-        let buff = force_n.max(0.0);
-        let d_buff = if force_n > 0.0 { 1.0 } else { 0.0 };
+        let buff = force_n.max(S::zero());
+        let zero = AligningTorque { torque_nm: S::zero() };
         match *self {
-            AnglingMechanism::Free => AligningTorque::default(),
+            AnglingMechanism::Free => zero,
             AnglingMechanism::Stop { free_angle_rad, arm_m, stiffness_n_per_rad } => {
-                if a > free_angle_rad {
-                    AligningTorque {
-                        torque_nm: sign * stiffness_n_per_rad * arm_m * (a - free_angle_rad),
-                        d_theta: stiffness_n_per_rad * arm_m,
-                        d_force: 0.0,
-                    }
+                if a.re() > free_angle_rad {
+                    AligningTorque { torque_nm: (a - free_angle_rad) * (sign * stiffness_n_per_rad * arm_m) }
                 } else {
-                    AligningTorque::default()
+                    zero
                 }
             }
             AnglingMechanism::AligningShoulder {
@@ -78,31 +84,27 @@ impl AnglingMechanism {
                 stiffness_n_per_rad: k_c,
                 model,
             } => {
-                let mut t = AligningTorque::default();
+                let mut t = zero;
                 match model {
                     ShoulderModel::Continuous => {
-                        if a > alpha {
-                            let elastic = k_c * l * (a - alpha);
-                            if elastic < buff * l {
-                                t.torque_nm += sign * elastic;
-                                t.d_theta += k_c * l;
+                        if a.re() > alpha {
+                            let elastic = (a - alpha) * (k_c * l);
+                            let limit = buff * l;
+                            if elastic.re() < limit.re() {
+                                t.torque_nm += elastic * sign;
                             } else {
-                                t.torque_nm += sign * buff * l;
-                                t.d_force += sign * d_buff * l;
+                                t.torque_nm += buff * sign * l;
                             }
                         }
-                        if a > beta {
-                            t.torque_nm += sign * k_c * l * (a - beta);
-                            t.d_theta += k_c * l;
+                        if a.re() > beta {
+                            t.torque_nm += (a - beta) * (sign * k_c * l);
                         }
                     }
                     ShoulderModel::AsPrinted => {
-                        if a > beta {
-                            t.torque_nm = sign * k_c * l * (a - beta);
-                            t.d_theta = k_c * l;
-                        } else if a >= alpha {
-                            t.torque_nm = sign * buff * l;
-                            t.d_force = sign * d_buff * l;
+                        if a.re() > beta {
+                            t.torque_nm = (a - beta) * (sign * k_c * l);
+                        } else if a.re() >= alpha {
+                            t.torque_nm = buff * sign * l;
                         }
                     }
                 }
@@ -134,60 +136,79 @@ pub struct FrictionState {
     pub theta_ref_rad: f64,
 }
 
-/// The friction force for the inputs now set, with what the step must commit.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct FrictionResponse {
+/// The friction force for the inputs now set, with what the step must commit; on `f64` or on
+/// dual numbers (derivatives with the committed state held).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrictionResponse<S = f64> {
     /// f [N], sign of the relative rotation it resists.
-    pub force_n: f64,
+    pub force_n: S,
     /// s* (StickSlip) for the commit; 0 for AsPrinted.
-    pub s_star: f64,
+    pub s_star: S,
     /// Power dissipated [W] >= 0.
-    pub dissipated_power_w: f64,
-    /// df/dtheta, df/dtheta_rate, df/dF.
-    pub d_theta: f64,
-    pub d_theta_rate: f64,
-    pub d_force: f64,
+    pub dissipated_power_w: S,
+}
+
+impl<S: Scalar> FrictionResponse<S> {
+    /// No friction (released pair, or no pair).
+    #[inline]
+    pub fn zero() -> Self {
+        FrictionResponse { force_n: S::zero(), s_star: S::zero(), dissipated_power_w: S::zero() }
+    }
+
+    /// Each field mapped (e.g. the value or the derivative of a dual response).
+    #[inline]
+    pub fn map<T>(&self, f: impl Fn(S) -> T) -> FrictionResponse<T> {
+        FrictionResponse {
+            force_n: f(self.force_n),
+            s_star: f(self.s_star),
+            dissipated_power_w: f(self.dissipated_power_w),
+        }
+    }
+}
+
+// Only for f64, so that `FrictionResponse::default()` needs no type annotation.
+impl Default for FrictionResponse<f64> {
+    #[inline]
+    fn default() -> Self {
+        FrictionResponse::zero()
+    }
 }
 
 impl FrictionPair {
-    /// f for the gear force F, angle theta and its rate, from the committed state.
+    /// f for the gear force F, angle theta and its rate, from the committed state (held: it
+    /// is not differentiated).
     #[inline]
-    pub fn response(&self, state: &FrictionState, theta: f64, theta_rate: f64, force_n: f64) -> FrictionResponse {
-        if force_n <= 0.0 {
-            return FrictionResponse::default();
+    pub fn response<S: Scalar>(
+        &self,
+        state: &FrictionState,
+        theta: S,
+        theta_rate: S,
+        force_n: S,
+    ) -> FrictionResponse<S> {
+        if force_n.re() <= 0.0 {
+            return FrictionResponse::zero();
         }
-        let normal = self.coefficient * force_n;
-        let v_r = self.radius_m * theta_rate;
+        let normal = force_n * self.coefficient;
+        let v_r = theta_rate * self.radius_m;
         match self.model {
             FrictionModel::StickSlip => {
                 let gain = self.radius_m / self.stick_displacement_m;
-                let raw = state.s + gain * (theta - state.theta_ref_rad);
+                let raw = (theta - state.theta_ref_rad) * gain + state.s;
                 let s_star = raw.clamp(-1.0, 1.0);
-                let sticking = raw.abs() < 1.0;
+                let sticking = raw.re().abs() < 1.0;
                 let force_n = normal * s_star;
                 // Slipping means at the limit and moving in the slip direction.
                 let slipping_power = force_n * v_r;
                 FrictionResponse {
                     force_n,
                     s_star,
-                    dissipated_power_w: if !sticking && slipping_power > 0.0 { slipping_power } else { 0.0 },
-                    d_theta: if sticking { normal * gain } else { 0.0 },
-                    d_theta_rate: 0.0,
-                    d_force: self.coefficient * s_star,
+                    dissipated_power_w: if !sticking && slipping_power.re() > 0.0 { slipping_power } else { S::zero() },
                 }
             }
             FrictionModel::AsPrinted => {
                 let band = (v_r / self.kinetic_velocity_mps).clamp(-1.0, 1.0);
-                let in_band = if v_r.abs() < self.kinetic_velocity_mps { 1.0 } else { 0.0 };
                 let force_n = normal * band;
-                FrictionResponse {
-                    force_n,
-                    s_star: 0.0,
-                    dissipated_power_w: force_n * v_r,
-                    d_theta: 0.0,
-                    d_theta_rate: normal * in_band * self.radius_m / self.kinetic_velocity_mps,
-                    d_force: self.coefficient * band,
-                }
+                FrictionResponse { force_n, s_star: S::zero(), dissipated_power_w: force_n * v_r }
             }
         }
     }

@@ -4,6 +4,7 @@
 
 use super::angling::{FrictionResponse, FrictionState};
 use super::draft_gear::{GearResponse, SeriesGear};
+use super::dual::{dot, zeros, Dual, Scalar};
 use super::kinematics::{rod_3d, rod_planar, BodyState, PlanarBody, Rod};
 use super::presets::Preset;
 use nalgebra::Vector3;
@@ -114,30 +115,81 @@ pub struct ConnectionState {
     pub dissipated_energy_j: f64,
 }
 
-/// Loads and diagnostics (SPEC 5 outputs) for the inputs now set.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Loads {
+/// Loads and diagnostics (SPEC 5 outputs) for the inputs now set; on `f64`, or on dual
+/// numbers (then each field carries its derivative along an input direction, see
+/// [`Connection::loads_derivative`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Loads<S = f64> {
     /// Force on body i at its pivot [N], world frame.
-    pub force_n: [Vector3<f64>; 2],
+    pub force_n: [Vector3<S>; 2],
     /// Moment on body i about its reference point [N m], world frame.
-    pub moment_nm: [Vector3<f64>; 2],
+    pub moment_nm: [Vector3<S>; 2],
     /// F [N], buff > 0.
-    pub coupler_force_n: f64,
-    pub compression_m: f64,
-    pub compression_rate_mps: f64,
-    pub angle_rad: [f64; 2],
-    pub vertical_angle_rad: [f64; 2],
+    pub coupler_force_n: S,
+    pub compression_m: S,
+    pub compression_rate_mps: S,
+    pub angle_rad: [S; 2],
+    pub vertical_angle_rad: [S; 2],
     /// T_i [N m], sign of theta_i.
-    pub align_torque_nm: [f64; 2],
+    pub align_torque_nm: [S; 2],
     /// f_i [N].
-    pub friction_force_n: [f64; 2],
-    pub gear_travel_m: [f64; 2],
+    pub friction_force_n: [S; 2],
+    pub gear_travel_m: [S; 2],
     /// Gears plus friction pairs [W].
-    pub dissipated_power_w: f64,
+    pub dissipated_power_w: S,
     /// What a step commits: the friction responses (s*) at these inputs.
-    pub friction: [FrictionResponse; 2],
-    /// The gear's tangent at these inputs.
-    pub gear: GearResponse,
+    pub friction: [FrictionResponse<S>; 2],
+    /// The gear's response at these inputs.
+    pub gear: GearResponse<S>,
+}
+
+impl<S: Scalar> Loads<S> {
+    /// All zero.
+    pub fn zero() -> Self {
+        Loads {
+            force_n: [zeros(); 2],
+            moment_nm: [zeros(); 2],
+            coupler_force_n: S::zero(),
+            compression_m: S::zero(),
+            compression_rate_mps: S::zero(),
+            angle_rad: [S::zero(); 2],
+            vertical_angle_rad: [S::zero(); 2],
+            align_torque_nm: [S::zero(); 2],
+            friction_force_n: [S::zero(); 2],
+            gear_travel_m: [S::zero(); 2],
+            dissipated_power_w: S::zero(),
+            friction: [FrictionResponse::zero(); 2],
+            gear: GearResponse::zero(),
+        }
+    }
+
+    /// Each scalar mapped (e.g. the values or the derivatives of dual loads).
+    pub fn map<T: Scalar>(&self, f: impl Fn(S) -> T) -> Loads<T> {
+        let v = |x: &Vector3<S>| Vector3::new(f(x.x), f(x.y), f(x.z));
+        let p = |x: &[S; 2]| [f(x[0]), f(x[1])];
+        Loads {
+            force_n: [v(&self.force_n[0]), v(&self.force_n[1])],
+            moment_nm: [v(&self.moment_nm[0]), v(&self.moment_nm[1])],
+            coupler_force_n: f(self.coupler_force_n),
+            compression_m: f(self.compression_m),
+            compression_rate_mps: f(self.compression_rate_mps),
+            angle_rad: p(&self.angle_rad),
+            vertical_angle_rad: p(&self.vertical_angle_rad),
+            align_torque_nm: p(&self.align_torque_nm),
+            friction_force_n: p(&self.friction_force_n),
+            gear_travel_m: p(&self.gear_travel_m),
+            dissipated_power_w: f(self.dissipated_power_w),
+            friction: [self.friction[0].map(&f), self.friction[1].map(&f)],
+            gear: self.gear.map(&f),
+        }
+    }
+}
+
+// Only for f64, so that `Loads::default()` needs no type annotation.
+impl Default for Loads<f64> {
+    fn default() -> Self {
+        Loads::zero()
+    }
 }
 
 /// The connection: parameters plus the combined draft-gear law built from them.
@@ -148,10 +200,10 @@ pub struct Connection {
 }
 
 /// The force laws on the rod, independent of how the rod's kinematics were found.
-struct RodLoads {
-    loads: Loads,
+struct RodLoads<S> {
+    loads: Loads<S>,
     /// Torque on the rod at each side, about that body's z axis [N m].
-    rod_torque_nm: [f64; 2],
+    rod_torque_nm: [S; 2],
 }
 
 impl Connection {
@@ -234,7 +286,8 @@ impl Connection {
     }
 
     /// Force laws on the rod: gear force, angling torques, friction (SPEC 1-2).
-    fn rod_loads(&self, state: &ConnectionState, rod: &Rod) -> RodLoads {
+    #[inline]
+    fn rod_loads<S: Scalar>(&self, state: &ConnectionState, rod: &Rod<S>) -> RodLoads<S> {
         let gear = self.gear.response(rod.compression_m, rod.compression_rate_mps);
         let f = gear.force_n;
         let mut loads = Loads {
@@ -246,9 +299,9 @@ impl Connection {
             gear_travel_m: gear.travel_m,
             dissipated_power_w: gear.dissipated_power_w,
             gear,
-            ..Default::default()
+            ..Loads::zero()
         };
-        let mut rod_torque_nm = [0.0; 2];
+        let mut rod_torque_nm = [S::zero(); 2];
         for i in 0..2 {
             let system = &self.params.sides[i].system;
             let align = system.angling.torque(rod.angle_rad[i], f).torque_nm;
@@ -256,13 +309,14 @@ impl Connection {
                 Some(pair) => {
                     (pair.response(&state.friction[i], rod.angle_rad[i], rod.angle_rate_radps[i], f), pair.radius_m)
                 }
-                None => (FrictionResponse::default(), 0.0),
+                None => (FrictionResponse::zero(), 0.0),
             };
             loads.align_torque_nm[i] = align;
             loads.friction_force_n[i] = friction.force_n;
             loads.dissipated_power_w += friction.dissipated_power_w;
             loads.friction[i] = friction;
-            rod_torque_nm[i] = -align - radius * friction.force_n;
+            // -T - R_f f, the product commuted (the same floating-point result).
+            rod_torque_nm[i] = -align - friction.force_n * radius;
         }
         RodLoads { loads, rod_torque_nm }
     }
@@ -273,15 +327,40 @@ impl Connection {
         Ok(self.loads_on_rod(state, &rod))
     }
 
-    /// Loads for a rod already computed (and checked).
-    pub fn loads_on_rod(&self, state: &ConnectionState, rod: &Rod) -> Loads {
+    /// The loads and their directional derivative along the input direction (da, db): the
+    /// derivative of every output (every field of `Loads`) with respect to the 24 inputs,
+    /// applied to (da, db), where a `BodyState` used as a direction holds the derivative of
+    /// each input (position, roll, pitch, yaw, velocity, angular velocity). The committed
+    /// state (the friction states) is held fixed, as the FMU's outputs are functions of the
+    /// inputs and the committed state. One forward-mode dual evaluation; on a kink the
+    /// derivative is one-sided, that of the branch the value takes. The first result equals
+    /// `loads(state, a, b)` exactly.
+    pub fn loads_derivative(
+        &self,
+        state: &ConnectionState,
+        a: &BodyState,
+        b: &BodyState,
+        da: &BodyState,
+        db: &BodyState,
+    ) -> Result<(Loads, Loads), GeometryError> {
+        let (a, b) = (a.lift(da), b.lift(db));
+        let rod = rod_3d([&a, &b], self.pivots(), self.params.length_m);
+        // The values of a dual rod are the f64 rod: the same check as `rod()`.
+        self.check(&rod.map(|x: Dual| x.re))?;
+        let loads = self.loads_on_rod(state, &rod);
+        Ok((loads.map(|x| x.re), loads.map(|x| x.eps)))
+    }
+
+    /// Loads for a rod already computed (and checked); on `f64` or on dual numbers.
+    #[inline]
+    pub fn loads_on_rod<S: Scalar>(&self, state: &ConnectionState, rod: &Rod<S>) -> Loads<S> {
         let RodLoads { mut loads, rod_torque_nm } = self.rod_loads(state, rod);
         let n = rod.direction;
         let torque = rod.body_z[0] * rod_torque_nm[0] + rod.body_z[1] * rod_torque_nm[1];
         let shear = torque.cross(&n) / rod.length_m;
         let force_a = n * loads.coupler_force_n + shear;
         // The twist about the rod axis cannot be carried by shear: the pins react it, half each.
-        let half_twist = n * (0.5 * torque.dot(&n));
+        let half_twist = n * (dot(&torque, &n) * 0.5);
         loads.force_n = [force_a, -force_a];
         for i in 0..2 {
             let arm = rod.pivot[i] - rod.origin[i];

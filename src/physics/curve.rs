@@ -4,6 +4,8 @@
 //! linear, so they are built once as `Curve`s and evaluated by a binary search. Series
 //! combination of two gears adds travel at equal force, which is again piecewise linear.
 
+use super::dual::Scalar;
+
 /// A continuous, strictly increasing piecewise-linear function F(s) for s >= 0.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Curve {
@@ -41,18 +43,23 @@ impl Curve {
         self.tail_slope
     }
 
-    /// F(s) for s >= 0 (s < 0 is clamped to 0).
+    /// F(s) for s >= 0 (s < 0 is clamped to 0). Generic over the scalar: the segment is found
+    /// from the value, and F = f0 + slope (s - s0) is then exact for a dual number too (its
+    /// derivative is the segment's slope, the right-hand one on a breakpoint).
     #[inline]
-    pub fn eval(&self, s: f64) -> f64 {
-        let s = s.max(0.0);
+    pub fn eval<S: Scalar>(&self, s: S) -> S {
+        let s = s.max(S::zero());
         let n = self.s.len();
-        if s >= self.s[n - 1] {
-            return self.f[n - 1] + self.tail_slope * (s - self.s[n - 1]);
+        if s.re() >= self.s[n - 1] {
+            // f_last + k (s - s_last), operands commuted (same floating-point result).
+            return (s - self.s[n - 1]) * self.tail_slope + self.f[n - 1];
         }
         // First index with s_k > s; the segment is [k-1, k].
-        let k = self.s.partition_point(|&sk| sk <= s);
+        let sv = s.re();
+        let k = self.s.partition_point(|&sk| sk <= sv);
         let (s0, s1, f0, f1) = (self.s[k - 1], self.s[k], self.f[k - 1], self.f[k]);
-        f0 + (f1 - f0) * (s - s0) / (s1 - s0)
+        // f0 + (f1 - f0) (s - s0) / (s1 - s0), operands commuted.
+        (s - s0) * (f1 - f0) / (s1 - s0) + f0
     }
 
     /// Local slope dF/ds at s (right-hand slope on a breakpoint).
@@ -67,19 +74,22 @@ impl Curve {
         (self.f[k] - self.f[k - 1]) / (self.s[k] - self.s[k - 1])
     }
 
-    /// The inverse s(F) for F >= 0 (F below F(0) maps to 0).
+    /// The inverse s(F) for F >= 0 (F below F(0) maps to 0). Generic like `eval`.
     #[inline]
-    pub fn inverse(&self, force: f64) -> f64 {
+    pub fn inverse<S: Scalar>(&self, force: S) -> S {
         let n = self.f.len();
-        if force <= self.f[0] {
-            return 0.0;
+        let fv = force.re();
+        if fv <= self.f[0] {
+            return S::zero();
         }
-        if force >= self.f[n - 1] {
-            return self.s[n - 1] + (force - self.f[n - 1]) / self.tail_slope;
+        if fv >= self.f[n - 1] {
+            // s_last + (F - f_last) / k, operands commuted.
+            return (force - self.f[n - 1]) / self.tail_slope + self.s[n - 1];
         }
-        let k = self.f.partition_point(|&fk| fk <= force);
+        let k = self.f.partition_point(|&fk| fk <= fv);
         let (s0, s1, f0, f1) = (self.s[k - 1], self.s[k], self.f[k - 1], self.f[k]);
-        s0 + (s1 - s0) * (force - f0) / (f1 - f0)
+        // s0 + (s1 - s0) (F - f0) / (f1 - f0), operands commuted.
+        (force - f0) * (s1 - s0) / (f1 - f0) + s0
     }
 
     /// Pointwise minimum of two curves, exact: crossings inside segments become breakpoints.

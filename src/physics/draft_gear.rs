@@ -2,6 +2,7 @@
 //! rigid impact and the rate-saturated hysteresis band; series combination of the two sides.
 
 use super::curve::Curve;
+use super::dual::{Dual, Scalar};
 
 /// One draft gear as the parameter files describe it. Travel s is measured from the end of
 /// the slack (s = 0 is the preload point of the table).
@@ -41,18 +42,42 @@ impl DraftGear {
     }
 }
 
-/// The gear force and its by-products at one (x, v).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct GearResponse {
+/// The gear force and its by-products at one (x, v), on `f64` or on dual numbers (then each
+/// field carries its derivative; see [`SeriesGear::tangent`] for dF/dx and dF/dv).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GearResponse<S = f64> {
     /// F [N], buff > 0.
-    pub force_n: f64,
+    pub force_n: S,
     /// Power dissipated by the gears [W], >= 0.
-    pub dissipated_power_w: f64,
+    pub dissipated_power_w: S,
     /// Travel of each side's gear beyond the slack [m], signed like x (buff > 0).
-    pub travel_m: [f64; 2],
-    /// dF/dx and dF/dv at (x, v) (one-sided on kinks), for tangent stiffness and damping.
-    pub stiffness_n_per_m: f64,
-    pub damping_n_s_per_m: f64,
+    pub travel_m: [S; 2],
+}
+
+impl<S: Scalar> GearResponse<S> {
+    /// No force (the slack).
+    #[inline]
+    pub fn zero() -> Self {
+        GearResponse { force_n: S::zero(), dissipated_power_w: S::zero(), travel_m: [S::zero(); 2] }
+    }
+
+    /// Each field mapped (e.g. the value or the derivative of a dual response).
+    #[inline]
+    pub fn map<T>(&self, f: impl Fn(S) -> T) -> GearResponse<T> {
+        GearResponse {
+            force_n: f(self.force_n),
+            dissipated_power_w: f(self.dissipated_power_w),
+            travel_m: [f(self.travel_m[0]), f(self.travel_m[1])],
+        }
+    }
+}
+
+// Only for f64, so that `GearResponse::default()` needs no type annotation.
+impl Default for GearResponse<f64> {
+    #[inline]
+    fn default() -> Self {
+        GearResponse::zero()
+    }
 }
 
 /// Both sides' gears in series behind the slack: the connection's longitudinal law.
@@ -70,7 +95,7 @@ pub struct SeriesGear {
 }
 
 #[inline]
-pub fn sat(z: f64) -> f64 {
+pub fn sat<S: Scalar>(z: S) -> S {
     z.clamp(-1.0, 1.0)
 }
 
@@ -112,39 +137,42 @@ impl SeriesGear {
         self.loading.last_travel()
     }
 
-    /// The force law at compression x and compression rate v.
+    /// The force law at compression x and compression rate v (on `f64`, or on dual numbers
+    /// for its derivative along a direction of (x, v)).
     #[inline]
-    pub fn response(&self, x: f64, v: f64) -> GearResponse {
+    pub fn response<S: Scalar>(&self, x: S, v: S) -> GearResponse<S> {
         let g = self.half_gap_m;
-        if x.abs() <= g {
-            return GearResponse::default();
+        if x.re().abs() <= g {
+            return GearResponse::zero();
         }
-        let sigma = if x > 0.0 { 1.0 } else { -1.0 };
-        let s = sigma * x - g;
-        let w = sigma * v;
+        let sigma = if x.re() > 0.0 { 1.0 } else { -1.0 };
+        // Products with sigma and 0.5 are written with the constant on the right: the same
+        // floating-point results as sigma * x etc.
+        let s = x * sigma - g;
+        let w = v * sigma;
         let e = self.shift_velocity_mps;
         let u = self.loading.eval(s);
         // L <= U holds exactly; min() removes the round-off where the two tails coincide.
         let l = self.unloading.eval(s).min(u);
         let band = sat(w / e);
-        let half_width = 0.5 * (u - l);
-        let force = sigma * (0.5 * (u + l) + half_width * band);
+        let half_width = (u - l) * 0.5;
+        let force = ((u + l) * 0.5 + half_width * band) * sigma;
         let dissipated_power_w = half_width * band * w;
         // lambda: share of the loading curve in the blend, used to split travel per side.
-        let lambda = 0.5 * (1.0 + band);
+        let lambda = (band + 1.0) * 0.5;
         let split = |side: &Option<(Curve, Curve)>| match side {
-            None => 0.0,
-            Some((su, sl)) => sigma * (lambda * su.inverse(u) + (1.0 - lambda) * sl.inverse(l)),
+            None => S::zero(),
+            Some((su, sl)) => (lambda * su.inverse(u) + (S::from_f64(1.0) - lambda) * sl.inverse(l)) * sigma,
         };
-        let (du, dl) = (self.loading.slope(s), self.unloading.slope(s));
-        let in_band = if w.abs() < e { 1.0 / e } else { 0.0 };
-        GearResponse {
-            force_n: force,
-            dissipated_power_w,
-            travel_m: [split(&self.sides[0]), split(&self.sides[1])],
-            stiffness_n_per_m: 0.5 * (du + dl) + 0.5 * (du - dl) * band,
-            damping_n_s_per_m: half_width * in_band,
-        }
+        GearResponse { force_n: force, dissipated_power_w, travel_m: [split(&self.sides[0]), split(&self.sides[1])] }
+    }
+
+    /// The tangent (dF/dx, dF/dv) at (x, v): the local stiffness and damping of the gear
+    /// (one-sided on a kink: the side the value's branch takes), by two dual evaluations.
+    pub fn tangent(&self, x: f64, v: f64) -> (f64, f64) {
+        let dx = self.response(Dual::new(x, 1.0), Dual::new(v, 0.0)).force_n.eps;
+        let dv = self.response(Dual::new(x, 0.0), Dual::new(v, 1.0)).force_n.eps;
+        (dx, dv)
     }
 }
 
@@ -229,9 +257,7 @@ mod tests {
                     for k in -1999..=2000 {
                         let x = x0 + k as f64 * dx;
                         let r = sg.response(x, v);
-                        let bound =
-                            (sg.response(x - dx, v).stiffness_n_per_m.abs() + r.stiffness_n_per_m.abs()) * dx * 1.01
-                                + 1e-6;
+                        let bound = (sg.tangent(x - dx, v).0.abs() + sg.tangent(x, v).0.abs()) * dx * 1.01 + 1e-6;
                         assert!((r.force_n - prev).abs() <= bound, "jump at x={x} v={v}: {} vs {prev}", r.force_n);
                         prev = r.force_n;
                     }
@@ -245,7 +271,7 @@ mod tests {
                 while -0.3 + k as f64 * dv <= 0.3 {
                     let v = -0.3 + k as f64 * dv;
                     let r = sg.response(x, v);
-                    let bound = r.damping_n_s_per_m.max(sg.response(x, v - dv).damping_n_s_per_m) * dv * 1.01 + 1e-6;
+                    let bound = sg.tangent(x, v).1.max(sg.tangent(x, v - dv).1) * dv * 1.01 + 1e-6;
                     assert!((r.force_n - prev).abs() <= bound, "jump in v at x={x} v={v}");
                     prev = r.force_n;
                     k += 1;
@@ -339,12 +365,12 @@ mod tests {
     fn derivatives_match_finite_differences_away_from_kinks() {
         let sg = series("DFC_E100", Some("QKX100_13A"));
         for &(x, v) in &[(0.03, 0.05), (0.08, -0.02), (-0.06, 0.07), (0.12, 0.3)] {
-            let r = sg.response(x, v);
+            let (stiffness, damping) = sg.tangent(x, v);
             let h = 1e-8;
             let kx = (sg.response(x + h, v).force_n - sg.response(x - h, v).force_n) / (2.0 * h);
             let cv = (sg.response(x, v + h).force_n - sg.response(x, v - h).force_n) / (2.0 * h);
-            assert!((kx - r.stiffness_n_per_m).abs() <= 1e-5 * kx.abs().max(1.0), "{kx} {}", r.stiffness_n_per_m);
-            assert!((cv - r.damping_n_s_per_m).abs() <= 1e-5 * cv.abs().max(1.0), "{cv} {}", r.damping_n_s_per_m);
+            assert!((kx - stiffness).abs() <= 1e-5 * kx.abs().max(1.0), "{kx} {stiffness}");
+            assert!((cv - damping).abs() <= 1e-5 * cv.abs().max(1.0), "{cv} {damping}");
         }
     }
 }

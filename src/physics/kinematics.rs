@@ -1,28 +1,108 @@
 //! Coupler kinematics (SPEC 3): the rod between the two pivots, its compression, and the
 //! coupler angle relative to each carbody, from planar or full 6-DOF body states.
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use super::dual::{dot, mat_t_vec, mat_vec, zeros, Dual, Scalar};
+use nalgebra::{Matrix3, Vector3};
 
-/// A carbody's rigid-body state in the world frame (SPEC 5 inputs).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct BodyState {
+/// A carbody's rigid-body state in the world frame (SPEC 5 inputs). `BodyState` (on `f64`) is
+/// the input type; a `BodyState<Dual>` carries an input direction too (see [`BodyState::lift`]),
+/// and a `BodyState` used as a direction holds the derivative of each of the 12 inputs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyState<S = f64> {
     /// Reference point O [m].
-    pub position: Vector3<f64>,
+    pub position: Vector3<S>,
     /// Attitude: R = Rz(yaw) Ry(pitch) Rx(roll) [rad].
-    pub roll: f64,
-    pub pitch: f64,
-    pub yaw: f64,
+    pub roll: S,
+    pub pitch: S,
+    pub yaw: S,
     /// Velocity of O [m/s].
-    pub velocity: Vector3<f64>,
+    pub velocity: Vector3<S>,
     /// Angular velocity in the world frame [rad/s].
-    pub angular_velocity: Vector3<f64>,
+    pub angular_velocity: Vector3<S>,
 }
 
-impl BodyState {
-    /// Body-to-world rotation Rz(yaw) Ry(pitch) Rx(roll).
+// Only for f64, so that `BodyState::default()` needs no type annotation.
+impl Default for BodyState<f64> {
     #[inline]
-    pub fn rotation(&self) -> Matrix3<f64> {
-        Rotation3::from_euler_angles(self.roll, self.pitch, self.yaw).into_inner()
+    fn default() -> Self {
+        BodyState {
+            position: Vector3::zeros(),
+            roll: 0.0,
+            pitch: 0.0,
+            yaw: 0.0,
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+        }
+    }
+}
+
+impl<S: Scalar> BodyState<S> {
+    /// Body-to-world rotation Rz(yaw) Ry(pitch) Rx(roll), built as nalgebra's
+    /// `Rotation3::from_euler_angles(roll, pitch, yaw)` builds it (the same operations, so the
+    /// same `f64` results), but for any scalar.
+    #[inline]
+    pub fn rotation(&self) -> Matrix3<S> {
+        let (sr, cr) = self.roll.sin_cos();
+        let (sp, cp) = self.pitch.sin_cos();
+        let (sy, cy) = self.yaw.sin_cos();
+        Matrix3::new(
+            cy * cp,
+            cy * sp * sr - sy * cr,
+            cy * sp * cr + sy * sr,
+            sy * cp,
+            sy * sp * sr + cy * cr,
+            sy * sp * cr - cy * sr,
+            -sp,
+            cp * sr,
+            cp * cr,
+        )
+    }
+}
+
+/// Number of inputs of one body: x y z, roll pitch yaw, vx vy vz, wx wy wz.
+pub const BODY_INPUTS: usize = 12;
+
+impl BodyState {
+    /// The state with the derivative direction `direction` attached: each input x_k becomes
+    /// the dual number x_k + direction_k eps.
+    #[inline]
+    pub fn lift(&self, direction: &BodyState) -> BodyState<Dual> {
+        let v = |x: &Vector3<f64>, d: &Vector3<f64>| {
+            Vector3::new(Dual::new(x.x, d.x), Dual::new(x.y, d.y), Dual::new(x.z, d.z))
+        };
+        BodyState {
+            position: v(&self.position, &direction.position),
+            roll: Dual::new(self.roll, direction.roll),
+            pitch: Dual::new(self.pitch, direction.pitch),
+            yaw: Dual::new(self.yaw, direction.yaw),
+            velocity: v(&self.velocity, &direction.velocity),
+            angular_velocity: v(&self.angular_velocity, &direction.angular_velocity),
+        }
+    }
+
+    /// The 12 inputs in SPEC 5 order: x y z roll pitch yaw vx vy vz wx wy wz.
+    pub fn to_array(&self) -> [f64; BODY_INPUTS] {
+        let (p, v, w) = (&self.position, &self.velocity, &self.angular_velocity);
+        [p.x, p.y, p.z, self.roll, self.pitch, self.yaw, v.x, v.y, v.z, w.x, w.y, w.z]
+    }
+
+    /// The inverse of [`BodyState::to_array`].
+    pub fn from_array(u: &[f64; BODY_INPUTS]) -> BodyState {
+        BodyState {
+            position: Vector3::new(u[0], u[1], u[2]),
+            roll: u[3],
+            pitch: u[4],
+            yaw: u[5],
+            velocity: Vector3::new(u[6], u[7], u[8]),
+            angular_velocity: Vector3::new(u[9], u[10], u[11]),
+        }
+    }
+
+    /// The unit direction of input k (SPEC 5 order, see [`BodyState::to_array`]).
+    pub fn unit(k: usize) -> BodyState {
+        let mut u = [0.0; BODY_INPUTS];
+        u[k] = 1.0;
+        BodyState::from_array(&u)
     }
 }
 
@@ -49,26 +129,47 @@ impl PlanarBody {
     }
 }
 
-/// Everything the force laws and the load assembly need about the rod.
+/// Everything the force laws and the load assembly need about the rod (on `f64`, or on dual
+/// numbers: then with its derivative along an input direction).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rod {
+pub struct Rod<S = f64> {
     /// Pivots P_a, P_b in the world frame [m].
-    pub pivot: [Vector3<f64>; 2],
+    pub pivot: [Vector3<S>; 2],
     /// Reference points O_a, O_b [m] (for the moments).
-    pub origin: [Vector3<f64>; 2],
+    pub origin: [Vector3<S>; 2],
     /// D = |P_a - P_b| [m].
-    pub length_m: f64,
+    pub length_m: S,
     /// n: unit vector P_b -> P_a.
-    pub direction: Vector3<f64>,
+    pub direction: Vector3<S>,
     /// x = L0 - D [m] and v = dx/dt [m/s].
-    pub compression_m: f64,
-    pub compression_rate_mps: f64,
+    pub compression_m: S,
+    pub compression_rate_mps: S,
     /// theta_i, dtheta_i/dt, vertical angle of the rod relative to body i.
-    pub angle_rad: [f64; 2],
-    pub angle_rate_radps: [f64; 2],
-    pub vertical_angle_rad: [f64; 2],
+    pub angle_rad: [S; 2],
+    pub angle_rate_radps: [S; 2],
+    pub vertical_angle_rad: [S; 2],
     /// Body i's z axis in the world frame (the axis of its angling torques).
-    pub body_z: [Vector3<f64>; 2],
+    pub body_z: [Vector3<S>; 2],
+}
+
+impl<S: Scalar> Rod<S> {
+    /// Each scalar mapped (e.g. the values of a dual rod).
+    pub fn map<T: Scalar>(&self, f: impl Fn(S) -> T) -> Rod<T> {
+        let v = |x: &Vector3<S>| Vector3::new(f(x.x), f(x.y), f(x.z));
+        let p = |x: &[S; 2]| [f(x[0]), f(x[1])];
+        Rod {
+            pivot: [v(&self.pivot[0]), v(&self.pivot[1])],
+            origin: [v(&self.origin[0]), v(&self.origin[1])],
+            length_m: f(self.length_m),
+            direction: v(&self.direction),
+            compression_m: f(self.compression_m),
+            compression_rate_mps: f(self.compression_rate_mps),
+            angle_rad: p(&self.angle_rad),
+            angle_rate_radps: p(&self.angle_rate_radps),
+            vertical_angle_rad: p(&self.vertical_angle_rad),
+            body_z: [v(&self.body_z[0]), v(&self.body_z[1])],
+        }
+    }
 }
 
 /// wrap(): maps an angle to (-pi, pi].
@@ -84,10 +185,12 @@ pub fn wrap(angle: f64) -> f64 {
 }
 
 /// The 3-D rod from two 6-DOF states; `pivots` are the body-frame pivot positions p_a, p_b.
+/// Generic over the scalar; the vector algebra performs nalgebra's `f64` operations in
+/// nalgebra's order (`norm` as `sqrt(dot)`, matrix products as in its gemv).
 #[inline]
-pub fn rod_3d(bodies: [&BodyState; 2], pivots: [Vector3<f64>; 2], length_m: f64) -> Rod {
+pub fn rod_3d<S: Scalar>(bodies: [&BodyState<S>; 2], pivots: [Vector3<f64>; 2], length_m: f64) -> Rod<S> {
     let rot = [bodies[0].rotation(), bodies[1].rotation()];
-    let arm = [rot[0] * pivots[0], rot[1] * pivots[1]];
+    let arm = [mat_vec(&rot[0], &pivots[0]), mat_vec(&rot[1], &pivots[1])];
     let pivot = [bodies[0].position + arm[0], bodies[1].position + arm[1]];
     let pivot_vel = [
         bodies[0].velocity + bodies[0].angular_velocity.cross(&arm[0]),
@@ -95,30 +198,29 @@ pub fn rod_3d(bodies: [&BodyState; 2], pivots: [Vector3<f64>; 2], length_m: f64)
     ];
     let d = pivot[0] - pivot[1];
     let d_rate = pivot_vel[0] - pivot_vel[1];
-    let length = d.norm();
+    let length = dot(&d, &d).sqrt();
     let n = d / length;
-    let length_rate = n.dot(&d_rate);
+    let length_rate = dot(&n, &d_rate);
     let n_rate = (d_rate - n * length_rate) / length;
-    let mut angle = [0.0; 2];
-    let mut angle_rate = [0.0; 2];
-    let mut vertical = [0.0; 2];
-    let mut body_z = [Vector3::zeros(); 2];
+    let mut angle = [S::zero(); 2];
+    let mut angle_rate = [S::zero(); 2];
+    let mut vertical = [S::zero(); 2];
+    let mut body_z = [zeros(); 2];
     for i in 0..2 {
-        let rt = rot[i].transpose();
-        let m = rt * n;
-        let m_rate = rt * (n_rate - bodies[i].angular_velocity.cross(&n));
+        let m = mat_t_vec(&rot[i], &n);
+        let m_rate = mat_t_vec(&rot[i], &(n_rate - bodies[i].angular_velocity.cross(&n)));
         let horizontal_sq = m.x * m.x + m.y * m.y;
         angle[i] = m.y.atan2(m.x);
         angle_rate[i] = (m.x * m_rate.y - m.y * m_rate.x) / horizontal_sq;
         vertical[i] = m.z.atan2(horizontal_sq.sqrt());
-        body_z[i] = rot[i].column(2).into_owned();
+        body_z[i] = Vector3::new(rot[i][(0, 2)], rot[i][(1, 2)], rot[i][(2, 2)]);
     }
     Rod {
         pivot,
         origin: [bodies[0].position, bodies[1].position],
         length_m: length,
         direction: n,
-        compression_m: length_m - length,
+        compression_m: S::from_f64(length_m) - length,
         compression_rate_mps: -length_rate,
         angle_rad: angle,
         angle_rate_radps: angle_rate,
@@ -162,6 +264,7 @@ pub fn rod_planar(bodies: [&PlanarBody; 2], c: [f64; 2], length_m: f64) -> Rod {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Rotation3;
 
     #[test]
     fn wrap_maps_into_the_half_open_interval() {
@@ -180,5 +283,28 @@ mod tests {
         let rx = Rotation3::from_axis_angle(&Vector3::x_axis(), 0.1);
         let expected = (rz * ry * rx).into_inner();
         assert!((b.rotation() - expected).norm() < 1e-15);
+        // Bit for bit what nalgebra builds from the Euler angles.
+        let mut rng = crate::physics::test_rng::Rng::new(5);
+        for _ in 0..1000 {
+            let b = BodyState {
+                roll: rng.uniform(-3.2, 3.2),
+                pitch: rng.uniform(-1.6, 1.6),
+                yaw: rng.uniform(-3.2, 3.2),
+                ..Default::default()
+            };
+            assert_eq!(b.rotation(), Rotation3::from_euler_angles(b.roll, b.pitch, b.yaw).into_inner());
+        }
+    }
+
+    #[test]
+    fn input_array_round_trip() {
+        let u: [f64; BODY_INPUTS] = std::array::from_fn(|k| k as f64 + 0.5);
+        assert_eq!(BodyState::from_array(&u).to_array(), u);
+        for k in 0..BODY_INPUTS {
+            assert_eq!(BodyState::unit(k).to_array()[k], 1.0);
+            assert_eq!(BodyState::unit(k).to_array().iter().sum::<f64>(), 1.0);
+        }
+        let lifted = BodyState::from_array(&u).lift(&BodyState::unit(5));
+        assert_eq!((lifted.yaw.re, lifted.yaw.eps, lifted.roll.eps), (5.5, 1.0, 0.0));
     }
 }

@@ -4,6 +4,7 @@ pub mod angling;
 pub mod connection;
 pub mod curve;
 pub mod draft_gear;
+pub mod dual;
 pub mod kinematics;
 pub mod presets;
 pub mod stability;
@@ -12,7 +13,8 @@ pub mod test_rng;
 
 pub use angling::{AnglingMechanism, FrictionModel, FrictionPair, FrictionState, ShoulderModel};
 pub use connection::{Connection, ConnectionParams, ConnectionState, GeometryError, Loads, ParamError, Side};
-pub use draft_gear::{DraftGear, SeriesGear};
+pub use draft_gear::{DraftGear, GearResponse, SeriesGear};
+pub use dual::{Dual, Scalar};
 pub use kinematics::{BodyState, PlanarBody};
 pub use presets::{Preset, PresetError};
 pub use stability::StabilityInputs;
