@@ -157,3 +157,14 @@ def test_archive_layout_and_exported_symbols(fmu_path, tmp_path):
     needed = subprocess.run(["readelf", "-d", str(so)], capture_output=True, text=True, check=True).stdout
     libs = sorted(l.split("[")[1].rstrip("]") for l in needed.splitlines() if "(NEEDED)" in l)
     assert set(libs) <= {"libc.so.6", "libm.so.6", "libgcc_s.so.1", "ld-linux-x86-64.so.2"}, libs
+
+
+def test_the_readme_example_runs(fmu_path):
+    """The fmpy example in the README runs as written and prints a real buff force."""
+    import re
+    import sys
+    text = (ROOT / "README.md").read_text()
+    code = re.search(r"```python\n(.*?)```", text, re.S).group(1)
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    peak_kn = float(out.strip().splitlines()[-1].split()[0])
+    assert 200.0 < peak_kn < 2500.0, out

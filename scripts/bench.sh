@@ -12,8 +12,8 @@
 # 4 fmpy FMU2Slave     fmu-tests/bench_fmpy.py, against target/fmu/Passthrough.fmu
 # 5 long train         fmu-tests/rust-importer: long_train (1000 instances, 10 s at 1 ms)
 #
-# Raw results: target/criterion, target/rust-importer/criterion, target/bench/*.json, and the
-# summary in target/bench/summary.txt.
+# Raw results: target/criterion, target/rust-importer/criterion, target/bench/*.json and
+# *.log, and the summary in target/bench/summary.txt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root="$PWD"
@@ -45,20 +45,32 @@ if ! dpkg -s libclang-dev >/dev/null 2>&1 && [ -z "${LIBCLANG_PATH:-}" ] \
     apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev >/dev/null
 fi
 
+# Runs a command with its output in a log; on failure shows the log and stops.
+logged() {
+    local log="$1"; shift
+    if ! "$@" >"$log" 2>&1; then
+        cat "$log" >&2
+        echo "bench.sh: failed: $*" >&2
+        exit 1
+    fi
+}
+
 step "building the benchmarks"
-cargo bench -q --bench physics --bench c_api --no-run 2>&1 | grep -v '^ *Executable' >&2 || true
-(cd fmu-tests/rust-importer && cargo bench -q --bench fmi_step --no-run 2>&1 | grep -v '^ *Executable' >&2 || true
- cargo build -q --release --bin long_train)
+logged "$out/build-main.log" cargo bench -q --bench physics --bench c_api --no-run
+(cd fmu-tests/rust-importer && logged "$out/build-importer.log" cargo bench -q --bench fmi_step --no-run \
+    && logged "$out/build-long-train.log" cargo build -q --release --bin long_train)
 
 # Old criterion data would be summarised as if new.
 rm -rf target/criterion/physics_* target/criterion/c_api_step target/rust-importer/criterion/fmi_crate_step
 
 load_before="$(cut -d' ' -f1-3 /proc/loadavg)"
 step "benchmark 1: physics core; benchmark 2: C API in-process"
-"${pin[@]}" cargo bench -q --bench physics --bench c_api 2>&1 | grep -E '^[a-zA-Z0-9_/]+ *$|time:|thrpt:' >&2 || true
+logged "$out/bench12.log" "${pin[@]}" cargo bench -q --bench physics --bench c_api
+grep -E '^[a-zA-Z0-9_/]+ *$|time:|thrpt:' "$out/bench12.log" >&2 || true
 
 step "benchmark 3: packaged .fmu through the fmi crate"
-(cd fmu-tests/rust-importer && "${pin[@]}" cargo bench -q --bench fmi_step 2>&1 | grep -E '^[a-zA-Z0-9_/]+ *$|time:' >&2 || true)
+(cd fmu-tests/rust-importer && logged "$out/bench3.log" "${pin[@]}" cargo bench -q --bench fmi_step)
+grep -E '^[a-zA-Z0-9_/]+ *$|time:' "$out/bench3.log" >&2 || true
 
 step "benchmark 4: fmpy FMU2Slave, CouplerDraftGear vs Passthrough"
 if [ -f scripts/python-env.sh ]; then

@@ -20,7 +20,7 @@ pub enum Phase {
 }
 
 /// The 12 inputs of each side, in BodyState order.
-const INPUTS: [[Real; 12]; 2] = [
+pub const INPUTS: [[Real; 12]; 2] = [
     [
         Real::AX,
         Real::AY,
@@ -94,6 +94,7 @@ enum Output {
     DissipatedEnergy,
 }
 
+#[inline]
 fn slot(var: Real) -> Slot {
     use Output as O;
     use PresetParam as P;
@@ -627,9 +628,10 @@ impl Model {
         #[cfg(feature = "fault-injection")]
         fault_injection::panic_if_armed();
         if self.input_derivatives.iter().all(|&d| d == 0.0) {
-            let loads = *self.loads()?;
-            let connection = self.connection.as_ref().expect("built by loads()");
-            connection.commit(&mut self.state, &loads, loads.dissipated_power_w * h);
+            self.loads()?;
+            // Disjoint fields: the cached loads are read in place while the state is committed.
+            let (loads, connection) = (self.loads.as_ref().expect("computed"), self.connection.as_ref().expect("built"));
+            connection.commit(&mut self.state, loads, loads.dissipated_power_w * h);
             // With the state committed at these inputs the loads are unchanged (s = s*,
             // theta_ref = theta), so the cache stays valid.
             return Ok(());
@@ -702,8 +704,13 @@ fn output_value(out: Output, l: &Loads) -> f64 {
 }
 
 /// Position of an input in INPUTS order (a then b), the index of its derivative.
+#[inline]
 fn input_index(var: Real) -> Option<usize> {
-    INPUTS.iter().flatten().position(|&v| v == var)
+    // The generated enum lists the inputs first, a and b alternating (a.x, b.x, a.y, ...).
+    let k = var as usize;
+    let index = (k < 2 * BODY_INPUTS).then(|| BODY_INPUTS * (k % 2) + k / 2)?;
+    debug_assert_eq!(INPUTS[index / BODY_INPUTS][index % BODY_INPUTS], var);
+    Some(index)
 }
 
 impl Model {
@@ -803,5 +810,26 @@ pub mod fault_injection {
         if ARMED.with(|a| a.replace(false)) {
             panic!("fault injection: forced panic in model code");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn input_index_follows_the_generated_order() {
+        for (side, vars) in INPUTS.iter().enumerate() {
+            for (k, &var) in vars.iter().enumerate() {
+                assert_eq!(input_index(var), Some(BODY_INPUTS * side + k), "{}", var.info().name);
+            }
+        }
+        assert_eq!(input_index(Real::AFx), None);
+        assert_eq!(input_index(Real::CouplerLength), None);
+    }
+
+    #[test]
+    fn presets_are_listed_in_enumeration_order() {
+        assert_eq!(BUILTIN_NAMES, SYSTEMKIND_ITEMS);
     }
 }

@@ -90,7 +90,8 @@ pub struct SeriesGear {
     /// Combined loading and unloading curves against total travel beyond the slack.
     loading: Curve,
     unloading: Curve,
-    /// Each side's own loading/unloading curve (None = Rigid), to split the travel.
+    /// Each side's own loading/unloading curve (None = Rigid), to split the travel (only
+    /// side a's are read: side b has the rest).
     sides: [Option<(Curve, Curve)>; 2],
 }
 
@@ -158,13 +159,17 @@ impl SeriesGear {
         let half_width = (u - l) * 0.5;
         let force = ((u + l) * 0.5 + half_width * band) * sigma;
         let dissipated_power_w = half_width * band * w;
-        // lambda: share of the loading curve in the blend, used to split travel per side.
-        let lambda = (band + 1.0) * 0.5;
-        let split = |side: &Option<(Curve, Curve)>| match side {
-            None => S::zero(),
-            Some((su, sl)) => (lambda * su.inverse(u) + (S::from_f64(1.0) - lambda) * sl.inverse(l)) * sigma,
+        // Side a's own travel at the current force, blended like the force (lambda: share of
+        // the loading curve); side b takes the rest, so the two always sum to s.
+        let travel_a = match &self.sides {
+            [None, _] => S::zero(),
+            [Some(_), None] => s,
+            [Some((su, sl)), Some(_)] => {
+                let lambda = (band + 1.0) * 0.5;
+                lambda * su.inverse(u) + (S::from_f64(1.0) - lambda) * sl.inverse(l)
+            }
         };
-        GearResponse { force_n: force, dissipated_power_w, travel_m: [split(&self.sides[0]), split(&self.sides[1])] }
+        GearResponse { force_n: force, dissipated_power_w, travel_m: [travel_a * sigma, (s - travel_a) * sigma] }
     }
 
     /// The tangent (dF/dx, dF/dv) at (x, v): the local stiffness and damping of the gear

@@ -134,32 +134,8 @@ impl Drop for Fmu {
 }
 
 /// All 24 inputs in BodyState order, a then b.
-pub const INPUTS: [Real; 24] = [
-    Real::AX,
-    Real::AY,
-    Real::AZ,
-    Real::ARoll,
-    Real::APitch,
-    Real::AYaw,
-    Real::AVx,
-    Real::AVy,
-    Real::AVz,
-    Real::AWx,
-    Real::AWy,
-    Real::AWz,
-    Real::BX,
-    Real::BY,
-    Real::BZ,
-    Real::BRoll,
-    Real::BPitch,
-    Real::BYaw,
-    Real::BVx,
-    Real::BVy,
-    Real::BVz,
-    Real::BWx,
-    Real::BWy,
-    Real::BWz,
-];
+pub static INPUTS: std::sync::LazyLock<Vec<Real>> =
+    std::sync::LazyLock::new(|| coupler_draft_gear::fmi2::model::INPUTS.iter().flatten().copied().collect());
 
 /// All 27 outputs.
 pub fn outputs() -> Vec<Real> {

@@ -97,12 +97,14 @@ the same format (tables in mm and kN from the preload point; every field is vali
 <pre>
 from fmpy import simulate_fmu
 import numpy as np
-t = np.linspace(0, 10, 101)
-bx = -17.312 - 0.03 * np.minimum(t, 10 - t) / 5   # buff ramp, then release
-signals = np.array(list(zip(t, bx)), dtype=[('time', float), ('b.x', float)])
-res = simulate_fmu('CouplerDraftGear.fmu', stop_time=10, output_interval=0.1,
-                   input=signals, output=['coupler.force', 'coupler.compression'])
-print(res['coupler.force'].max())
+t = np.linspace(0, 20, 2001)                        # b closes in by 80 mm (buff), then releases
+ramp = np.where(t &lt;= 10, t / 10, (20 - t) / 10)
+sig = np.zeros(len(t), dtype=[('time', float), ('b.x', float), ('b.vx', float)])
+sig['time'], sig['b.x'], sig['b.vx'] = t, -17.312 + 0.08 * ramp, np.where(t &lt; 10, 0.008, -0.008)
+res = simulate_fmu('CouplerDraftGear.fmu', stop_time=20, step_size=0.01, input=sig,
+                   start_values={{'a.system': 2, 'b.system': 2}},   # 13A/QKX-100 on both sides
+                   output=['coupler.force', 'coupler.compression', 'coupler.dissipatedEnergy'])
+print(res['coupler.force'].max() / 1e3, 'kN peak buff')
 </pre>
 <h2>Variables</h2>
 {table}

@@ -65,10 +65,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
     if fmu_type != 1 || !cstr_eq(guid, GUID) {
         return std::ptr::null_mut();
     }
-    Box::into_raw(Box::new(Instance {
-        time: 0.0,
-        inputs: START,
-    })) as Component
+    Box::into_raw(Box::new(Instance { time: 0.0, inputs: START })) as Component
 }
 
 #[no_mangle]
@@ -118,11 +115,7 @@ macro_rules! ok_if_instance {
         }
     )*};
 }
-ok_if_instance!(
-    fmi2EnterInitializationMode,
-    fmi2ExitInitializationMode,
-    fmi2Terminate
-);
+ok_if_instance!(fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2Terminate);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: Component) -> Status {
@@ -137,12 +130,7 @@ pub unsafe extern "C" fn fmi2Reset(c: Component) -> Status {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2GetReal(
-    c: Component,
-    vr: *const Vr,
-    nvr: usize,
-    value: *mut f64,
-) -> Status {
+pub unsafe extern "C" fn fmi2GetReal(c: Component, vr: *const Vr, nvr: usize, value: *mut f64) -> Status {
     let Some(i) = inst(c) else { return ERROR };
     if nvr == 0 {
         return OK;
@@ -165,12 +153,7 @@ pub unsafe extern "C" fn fmi2GetReal(
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetReal(
-    c: Component,
-    vr: *const Vr,
-    nvr: usize,
-    value: *const f64,
-) -> Status {
+pub unsafe extern "C" fn fmi2SetReal(c: Component, vr: *const Vr, nvr: usize, value: *const f64) -> Status {
     let Some(i) = inst(c) else { return ERROR };
     if nvr == 0 {
         return OK;
@@ -240,12 +223,7 @@ pub extern "C" fn fmi2SerializeFMUstate(_c: Component, _s: *mut c_void, _b: *mut
     ERROR
 }
 #[no_mangle]
-pub extern "C" fn fmi2DeSerializeFMUstate(
-    _c: Component,
-    _b: *const c_char,
-    _n: usize,
-    _s: *mut *mut c_void,
-) -> Status {
+pub extern "C" fn fmi2DeSerializeFMUstate(_c: Component, _b: *const c_char, _n: usize, _s: *mut *mut c_void) -> Status {
     ERROR
 }
 #[no_mangle]

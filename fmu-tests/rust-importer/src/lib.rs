@@ -14,9 +14,8 @@ pub use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
 /// The 24 inputs in the order the tests and benches fill them: for B in a, b:
 /// x y z roll pitch yaw vx vy vz wx wy wz.
 pub const INPUT_NAMES: [&str; 24] = [
-    "a.x", "a.y", "a.z", "a.roll", "a.pitch", "a.yaw", "a.vx", "a.vy", "a.vz", "a.wx", "a.wy",
-    "a.wz", "b.x", "b.y", "b.z", "b.roll", "b.pitch", "b.yaw", "b.vx", "b.vy", "b.vz", "b.wx",
-    "b.wy", "b.wz",
+    "a.x", "a.y", "a.z", "a.roll", "a.pitch", "a.yaw", "a.vx", "a.vy", "a.vz", "a.wx", "a.wy", "a.wz", "b.x", "b.y",
+    "b.z", "b.roll", "b.pitch", "b.yaw", "b.vx", "b.vy", "b.vz", "b.wx", "b.wy", "b.wz",
 ];
 
 /// The 27 outputs (SPEC 5).
@@ -55,10 +54,7 @@ pub const B_X_START: f64 = -17.312;
 
 /// Repository root (this crate sits in fmu-tests/rust-importer).
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .canonicalize()
-        .expect("repository root")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").canonicalize().expect("repository root")
 }
 
 /// The packaged FMU: `$COUPLER_FMU` or target/fmu/CouplerDraftGear.fmu.
@@ -71,11 +67,7 @@ pub fn fmu_path() -> PathBuf {
 
 /// Unzips and parses an FMU with the fmi crate (panics with the reason).
 pub fn load(path: &Path) -> Fmi2Import {
-    assert!(
-        path.exists(),
-        "{} does not exist: run `bash scripts/build-fmu.sh` first",
-        path.display()
-    );
+    assert!(path.exists(), "{} does not exist: run `bash scripts/build-fmu.sh` first", path.display());
     fmi::import::from_path::<Fmi2Import>(path)
         .unwrap_or_else(|e| panic!("fmi crate cannot import {}: {e}", path.display()))
 }
@@ -126,32 +118,21 @@ pub fn start_instance(
     inputs: (&[u32], &[f64]),
     stop_time: Option<f64>,
 ) -> InstanceCS {
-    let mut inst = import
-        .instantiate_cs(name, false, false)
-        .unwrap_or_else(|e| panic!("fmi2Instantiate({name}): {e}"));
+    let mut inst = import.instantiate_cs(name, false, false).unwrap_or_else(|e| panic!("fmi2Instantiate({name}): {e}"));
     for &(vr, value) in integers {
-        inst.set_integer(&[vr], &[value])
-            .unwrap_or_else(|e| panic!("fmi2SetInteger(vr {vr} = {value}): {e}"));
+        inst.set_integer(&[vr], &[value]).unwrap_or_else(|e| panic!("fmi2SetInteger(vr {vr} = {value}): {e}"));
     }
-    inst.set_real(inputs.0, inputs.1)
-        .unwrap_or_else(|e| panic!("fmi2SetReal of the start inputs: {e}"));
-    inst.setup_experiment(None, 0.0, stop_time)
-        .unwrap_or_else(|e| panic!("fmi2SetupExperiment: {e}"));
-    Common::enter_initialization_mode(&mut inst)
-        .unwrap_or_else(|e| panic!("fmi2EnterInitializationMode: {e}"));
-    Common::exit_initialization_mode(&mut inst)
-        .unwrap_or_else(|e| panic!("fmi2ExitInitializationMode: {e}"));
+    inst.set_real(inputs.0, inputs.1).unwrap_or_else(|e| panic!("fmi2SetReal of the start inputs: {e}"));
+    inst.setup_experiment(None, 0.0, stop_time).unwrap_or_else(|e| panic!("fmi2SetupExperiment: {e}"));
+    Common::enter_initialization_mode(&mut inst).unwrap_or_else(|e| panic!("fmi2EnterInitializationMode: {e}"));
+    Common::exit_initialization_mode(&mut inst).unwrap_or_else(|e| panic!("fmi2ExitInitializationMode: {e}"));
     inst
 }
 
 /// Resident set size of this process [bytes] (from /proc/self/statm).
 pub fn rss_bytes() -> usize {
     let statm = std::fs::read_to_string("/proc/self/statm").expect("/proc/self/statm");
-    let pages: usize = statm
-        .split_whitespace()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .expect("resident pages");
+    let pages: usize = statm.split_whitespace().nth(1).and_then(|s| s.parse().ok()).expect("resident pages");
     pages * page_size()
 }
 
@@ -170,10 +151,7 @@ pub fn malloc_in_use() -> usize {
 
 /// CPU time consumed by the calling thread [s] (robust to preemption on a shared machine).
 pub fn thread_cpu_seconds() -> f64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
     // SAFETY: clock_gettime writes the timespec we own.
     let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
     assert_eq!(rc, 0, "clock_gettime(CLOCK_THREAD_CPUTIME_ID)");
@@ -190,10 +168,6 @@ pub fn min_median_max(samples: &[f64]) -> (f64, f64, f64) {
     let mut s = samples.to_vec();
     s.sort_by(|a, b| a.partial_cmp(b).expect("no NaN"));
     let n = s.len();
-    let median = if n % 2 == 1 {
-        s[n / 2]
-    } else {
-        0.5 * (s[n / 2 - 1] + s[n / 2])
-    };
+    let median = if n % 2 == 1 { s[n / 2] } else { 0.5 * (s[n / 2 - 1] + s[n / 2]) };
     (s[0], median, s[n - 1])
 }

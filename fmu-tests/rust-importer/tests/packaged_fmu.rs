@@ -6,8 +6,8 @@
 
 use coupler_draft_gear::physics::{BodyState, Connection, ConnectionParams, Loads, Preset};
 use fmi::fmi2::import::Fmi2Import;
-use nalgebra::Vector3;
 use fmi::traits::FmiImport;
+use nalgebra::Vector3;
 use rust_importer::*;
 use std::f64::consts::TAU;
 
@@ -106,24 +106,17 @@ fn run_side_by_side(
     // The same connection in-process.
     let preset = Preset::builtin(system).expect("built-in preset");
     let conn = Connection::new(ConnectionParams::symmetric(&preset)).expect("connection");
-    let mut state = conn
-        .initial_state(&body_state(&a0), &body_state(&b0))
-        .expect("valid start geometry");
+    let mut state = conn.initial_state(&body_state(&a0), &body_state(&b0)).expect("valid start geometry");
 
-    let mut run = Run {
-        min_compression: f64::INFINITY,
-        ..Default::default()
-    };
+    let mut run = Run { min_compression: f64::INFINITY, ..Default::default() };
     let mut y = [0.0; 27];
     for k in 0..n_steps {
         let t = k as f64 * H;
         let (a, b) = inputs(t);
         u[..12].copy_from_slice(&a);
         u[12..].copy_from_slice(&b);
-        inst.set_real(&in_vrs, &u)
-            .unwrap_or_else(|e| panic!("t={t}: fmi2SetReal: {e}"));
-        inst.get_real(&out_vrs, &mut y)
-            .unwrap_or_else(|e| panic!("t={t}: fmi2GetReal: {e}"));
+        inst.set_real(&in_vrs, &u).unwrap_or_else(|e| panic!("t={t}: fmi2SetReal: {e}"));
+        inst.get_real(&out_vrs, &mut y).unwrap_or_else(|e| panic!("t={t}: fmi2GetReal: {e}"));
         let energy_before = state.dissipated_energy_j;
         let loads = conn
             .step_held(&mut state, &body_state(&a), &body_state(&b), H)
@@ -146,13 +139,10 @@ fn run_side_by_side(
         run.max_force = run.max_force.max(loads.coupler_force_n);
         run.max_compression = run.max_compression.max(loads.compression_m);
         run.min_compression = run.min_compression.min(loads.compression_m);
-        run.max_abs_friction = run
-            .max_abs_friction
-            .max(loads.friction_force_n[0].abs())
-            .max(loads.friction_force_n[1].abs());
+        run.max_abs_friction =
+            run.max_abs_friction.max(loads.friction_force_n[0].abs()).max(loads.friction_force_n[1].abs());
         run.max_abs_b_mz = run.max_abs_b_mz.max(loads.moment_nm[1].z.abs());
-        inst.do_step(t, H, true)
-            .unwrap_or_else(|e| panic!("t={t}: fmi2DoStep: {e}"));
+        inst.do_step(t, H, true).unwrap_or_else(|e| panic!("t={t}: fmi2DoStep: {e}"));
         run.steps += 1;
     }
     // The energy integrated over the last step.
@@ -188,10 +178,7 @@ fn run_side_by_side(
 /// DFC-E100) into the rigid impact, and back out.
 fn buff_ramp(t: f64, amplitude: f64, period: f64) -> (f64, f64) {
     let w = TAU / period;
-    (
-        B_X_START + 0.5 * amplitude * (1.0 - (w * t).cos()),
-        0.5 * amplitude * w * (w * t).sin(),
-    )
+    (B_X_START + 0.5 * amplitude * (1.0 - (w * t).cos()), 0.5 * amplitude * w * (w * t).sin())
 }
 
 #[test]
@@ -234,11 +221,7 @@ fn qkx100_13a_with_yaw_has_friction_and_matches_the_core() {
         (a, b)
     });
     assert_eq!(run.steps, 8_000);
-    assert!(
-        run.max_abs_friction > 1e4,
-        "the friction pairs must be active (max |f| = {} N)",
-        run.max_abs_friction
-    );
+    assert!(run.max_abs_friction > 1e4, "the friction pairs must be active (max |f| = {} N)", run.max_abs_friction);
     assert!(run.max_abs_b_mz > 1e3, "yaw gives a moment on b");
     assert!(run.final_energy > 0.0);
 }
@@ -261,12 +244,10 @@ fn the_importer_sees_the_interface_of_spec_5() {
         assert_eq!(v.causality, Causality::Output, "{name}");
     }
     assert_eq!(
-        md.model_variable_by_name("b.x")
-            .ok()
-            .and_then(|v| match &v.elem {
-                fmi::schema::fmi2::ScalarVariableElement::Real(r) => r.start,
-                _ => None,
-            }),
+        md.model_variable_by_name("b.x").ok().and_then(|v| match &v.elem {
+            fmi::schema::fmi2::ScalarVariableElement::Real(r) => r.start,
+            _ => None,
+        }),
         Some(B_X_START)
     );
 }

@@ -11,11 +11,7 @@ fn main() {
     let exe = std::env::current_exe().expect("own path");
     // The cdylib sits next to this binary (same target dir and profile).
     let so = exe.with_file_name("libpassthrough.so");
-    assert!(
-        so.exists(),
-        "{} missing: cargo build --release first",
-        so.display()
-    );
+    assert!(so.exists(), "{} missing: cargo build --release first", so.display());
     let out: PathBuf = std::env::args_os()
         .nth(1)
         .map(PathBuf::from)
@@ -25,10 +21,7 @@ fn main() {
     let lib = std::fs::read(&so).expect("read the cdylib");
     let mut zip = zip::ZipWriter::new(std::fs::File::create(&out).expect("create the .fmu"));
     let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
-    for (name, data) in [
-        ("modelDescription.xml", &xml),
-        ("binaries/linux64/Passthrough.so", &lib),
-    ] {
+    for (name, data) in [("modelDescription.xml", &xml), ("binaries/linux64/Passthrough.so", &lib)] {
         zip.start_file(name, opts).expect("zip entry");
         zip.write_all(data).expect("zip write");
     }

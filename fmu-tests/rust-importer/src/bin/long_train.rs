@@ -61,12 +61,7 @@ struct Args {
 }
 
 fn args() -> Args {
-    let mut a = Args {
-        runs: 3,
-        connections: 1000,
-        seconds: 10.0,
-        json: None,
-    };
+    let mut a = Args { runs: 3, connections: 1000, seconds: 10.0, json: None };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().unwrap_or_else(|| panic!("{flag} needs a value"));
@@ -108,15 +103,9 @@ fn run(import: &fmi::fmi2::import::Fmi2Import, n_conn: usize, seconds: f64) -> R
     let all_in = vrs(import, &INPUT_NAMES);
 
     // Train state: couplers spread over the slack (|x| <= 4 mm), speeds around 10 m/s.
-    let mut x: Vec<f64> = (0..n_bodies)
-        .map(|i| -(i as f64) * SPACING + 0.004 * (i as f64 * 0.37).sin())
-        .collect();
-    let mut v: Vec<f64> = (0..n_bodies)
-        .map(|i| 10.0 + 0.02 * (i as f64 * 1.7).sin())
-        .collect();
-    let mass: Vec<f64> = (0..n_bodies)
-        .map(|i| if i == 0 { LOCO_MASS } else { CAR_MASS })
-        .collect();
+    let mut x: Vec<f64> = (0..n_bodies).map(|i| -(i as f64) * SPACING + 0.004 * (i as f64 * 0.37).sin()).collect();
+    let mut v: Vec<f64> = (0..n_bodies).map(|i| 10.0 + 0.02 * (i as f64 * 1.7).sin()).collect();
+    let mass: Vec<f64> = (0..n_bodies).map(|i| if i == 0 { LOCO_MASS } else { CAR_MASS }).collect();
 
     let start_inputs = |i: usize| {
         let mut u = [0.0; 24];
@@ -152,12 +141,9 @@ fn run(import: &fmi::fmi2::import::Fmi2Import, n_conn: usize, seconds: f64) -> R
         force.iter_mut().for_each(|f| *f = 0.0);
         for (i, inst) in conns.iter_mut().enumerate() {
             let u = [x[i], v[i], x[i + 1], v[i + 1]];
-            inst.set_real(&in_vrs, &u)
-                .unwrap_or_else(|e| panic!("t={t} connection {i}: fmi2SetReal: {e}"));
-            inst.get_real(&out_vrs, &mut y)
-                .unwrap_or_else(|e| panic!("t={t} connection {i}: fmi2GetReal: {e}"));
-            inst.do_step(t, H, true)
-                .unwrap_or_else(|e| panic!("t={t} connection {i}: fmi2DoStep: {e}"));
+            inst.set_real(&in_vrs, &u).unwrap_or_else(|e| panic!("t={t} connection {i}: fmi2SetReal: {e}"));
+            inst.get_real(&out_vrs, &mut y).unwrap_or_else(|e| panic!("t={t} connection {i}: fmi2GetReal: {e}"));
+            inst.do_step(t, H, true).unwrap_or_else(|e| panic!("t={t} connection {i}: fmi2DoStep: {e}"));
             force[i] += y[0];
             force[i + 1] += y[1];
             // a.Fx < 0 pulls the front body back: draft.
@@ -245,12 +231,7 @@ fn main() {
         rss.0, heap.0, heap.1, heap.2, host.1, fmu_heap.1
     );
     if let Some(path) = a.json {
-        let triple = |t: (f64, f64, f64)| {
-            format!(
-                "{{\"min\": {}, \"median\": {}, \"max\": {}}}",
-                t.0, t.1, t.2
-            )
-        };
+        let triple = |t: (f64, f64, f64)| format!("{{\"min\": {}, \"median\": {}, \"max\": {}}}", t.0, t.1, t.2);
         let json = format!(
             "{{\n  \"connections\": {},\n  \"seconds\": {},\n  \"runs\": {},\n  \"clock\": \"{}\",\n  \"connection_steps_per_s\": {},\n  \"wall_connection_steps_per_s\": {},\n  \"cpu_connection_steps_per_s\": {},\n  \"rss_bytes_per_instance\": {},\n  \"heap_bytes_per_instance\": {},\n  \"host_heap_bytes_per_instance\": {},\n  \"fmu_heap_bytes_per_instance\": {}\n}}\n",
             a.connections,
