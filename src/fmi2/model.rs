@@ -630,7 +630,8 @@ impl Model {
         if self.input_derivatives.iter().all(|&d| d == 0.0) {
             self.loads()?;
             // Disjoint fields: the cached loads are read in place while the state is committed.
-            let (loads, connection) = (self.loads.as_ref().expect("computed"), self.connection.as_ref().expect("built"));
+            let (loads, connection) =
+                (self.loads.as_ref().expect("computed"), self.connection.as_ref().expect("built"));
             connection.commit(&mut self.state, loads, loads.dissipated_power_w * h);
             // With the state committed at these inputs the loads are unchanged (s = s*,
             // theta_ref = theta), so the cache stays valid.

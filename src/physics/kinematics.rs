@@ -42,8 +42,11 @@ impl<S: Scalar> BodyState<S> {
     /// same `f64` results), but for any scalar.
     #[inline]
     pub fn rotation(&self) -> Matrix3<S> {
-        let (sr, cr) = self.roll.sin_cos();
-        let (sp, cp) = self.pitch.sin_cos();
+        // Roll and pitch are often exactly zero (planar hosts): sin 0 = 0 and cos 0 = 1 need
+        // no libm call. A dual with a direction attached is not zero and takes the full path.
+        let sin_cos = |angle: S| if angle == S::zero() { (S::zero(), S::from_f64(1.0)) } else { angle.sin_cos() };
+        let (sr, cr) = sin_cos(self.roll);
+        let (sp, cp) = sin_cos(self.pitch);
         let (sy, cy) = self.yaw.sin_cos();
         Matrix3::new(
             cy * cp,
