@@ -60,7 +60,7 @@ fn memory_is_flat_over_instance_and_library_cycles() {
     assert!(rss1 <= rss0 + 256, "RSS grew from {rss0} KiB to {rss1} KiB");
 
     let so = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/debug/libcoupler_draft_gear.so");
-    assert!(so.exists(), "{} missing: cargo test builds the cdylib", so.display());
+    assert!(so.exists(), "{} missing: run `cargo build` first (scripts/test.sh does)", so.display());
     let path = CString::new(so.to_str().unwrap()).unwrap();
     let load_unload = || unsafe {
         let lib = libc::dlopen(path.as_ptr(), libc::RTLD_NOW | libc::RTLD_LOCAL);
