@@ -10,7 +10,5 @@ PY=$(bash scripts/python-env.sh)
 cargo build --workspace
 cargo test --workspace
 bash scripts/build-fmu.sh
-if [ -f scripts/rust-importer-test.sh ]; then
-    bash scripts/rust-importer-test.sh
-fi
+bash scripts/rust-importer-test.sh
 "$PY" -m pytest -q fmu-tests
