@@ -152,3 +152,27 @@ def test_instantiate_with_a_wrong_guid_fails(unpacked):
     s = FMU2Slave(guid="{not-the-guid}", unzipDirectory=unzipdir, modelIdentifier="CouplerDraftGear", instanceName="bad")
     with pytest.raises(Exception):
         s.instantiate()
+
+
+def test_directional_derivatives_through_fmpy_match_finite_differences(unpacked):
+    # Buff at 22.5 mm per gear (mid-segment), small lateral offset and yaw, rates in the band.
+    s, vr = initialized(unpacked, systems=1)
+    base = {"b.x": B_X0 + 0.05, "b.y": 0.004, "b.yaw": 0.002, "b.vx": 0.03, "a.wz": 0.001}
+    names = list(base)
+    s.setReal([vr[n] for n in names], list(base.values()))
+    outs = ["a.Fx", "a.Fy", "a.Mz", "b.Mz", "coupler.force", "a.angle", "coupler.dissipatedPower"]
+    out_vrs = [vr[o] for o in outs]
+    for known, step in (("b.x", 1e-4), ("b.y", 1e-4), ("b.yaw", 1e-5), ("b.vx", 1e-4)):
+        analytic = np.array(s.getDirectionalDerivative(out_vrs, [vr[known]], [1.0]))
+        def at(dx):
+            s.setReal([vr[known]], [base[known] + dx])
+            return np.array(s.getReal(out_vrs))
+        d1 = (at(step) - at(-step)) / (2 * step)
+        d2 = (at(2 * step) - at(-2 * step)) / (4 * step)
+        fd = (4 * d1 - d2) / 3
+        s.setReal([vr[known]], [base[known]])
+        scale = np.array([1e3, 1e3, 1e3, 1e3, 1e3, 1e-3, 1e3])
+        err = np.abs(analytic - fd) / np.maximum(np.abs(fd), scale)
+        assert err.max() < 1e-6, (known, analytic, fd)
+    s.terminate()
+    s.freeInstance()

@@ -57,8 +57,6 @@ fn table() -> Vec<(&'static str, Invoke, &'static [S])> {
     const ALL: &[S] = &[Instantiated, Init, StepComplete, StepFailed, Terminated];
     const READ: &[S] = &[Init, StepComplete, StepFailed, Terminated];
     const SET: &[S] = &[Instantiated, Init, StepComplete];
-    let vr_len = Real::CouplerLength.info().vr;
-    let _ = vr_len;
     vec![
         ("fmi2SetDebugLogging", |f| unsafe { fmi2SetDebugLogging(f.c, 0, 0, null()) }, ALL),
         ("fmi2SetupExperiment", |f| unsafe { fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0) }, &[Instantiated]),
@@ -173,8 +171,7 @@ fn table() -> Vec<(&'static str, Invoke, &'static [S])> {
         (
             "fmi2GetDirectionalDerivative",
             |f| {
-                let (out, inp, seed) = (Real::CouplerLength.info().vr, Real::BX.info().vr, 1.0);
-                let _ = out;
+                let (inp, seed) = (Real::BX.info().vr, 1.0);
                 let unknown = Real::CouplerCompression.info().vr;
                 let mut d = 0.0;
                 unsafe { fmi2GetDirectionalDerivative(f.c, &unknown, 1, &inp, 1, &seed, &mut d) }
