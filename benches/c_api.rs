@@ -9,52 +9,16 @@
 mod common;
 
 use coupler_draft_gear::fmi2::exports::*;
+use coupler_draft_gear::fmi2::model::INPUTS;
 use coupler_draft_gear::fmi2::types::*;
-use coupler_draft_gear::fmi2::variables::{Integer, Real, GUID, REAL_INFO};
+use coupler_draft_gear::fmi2::variables::{Causality, Integer, Real, GUID, REAL_INFO};
 use criterion::measurement::Measurement;
 use criterion::Criterion;
 use std::ffi::{c_void, CString};
 use std::hint::black_box;
 
-const INPUTS: [&str; 24] = [
-    "a.x", "a.y", "a.z", "a.roll", "a.pitch", "a.yaw", "a.vx", "a.vy", "a.vz", "a.wx", "a.wy", "a.wz", "b.x", "b.y",
-    "b.z", "b.roll", "b.pitch", "b.yaw", "b.vx", "b.vy", "b.vz", "b.wx", "b.wy", "b.wz",
-];
-const OUTPUTS: [&str; 27] = [
-    "a.Fx",
-    "a.Fy",
-    "a.Fz",
-    "a.Mx",
-    "a.My",
-    "a.Mz",
-    "b.Fx",
-    "b.Fy",
-    "b.Fz",
-    "b.Mx",
-    "b.My",
-    "b.Mz",
-    "coupler.force",
-    "coupler.compression",
-    "coupler.compressionRate",
-    "a.angle",
-    "b.angle",
-    "a.verticalAngle",
-    "b.verticalAngle",
-    "a.alignTorque",
-    "b.alignTorque",
-    "a.frictionForce",
-    "b.frictionForce",
-    "a.gearTravel",
-    "b.gearTravel",
-    "coupler.dissipatedPower",
-    "coupler.dissipatedEnergy",
-];
 const H: f64 = 1e-3;
 const PERIOD: usize = 10_000;
-
-fn vr(name: &str) -> u32 {
-    REAL_INFO.iter().find(|v| v.name == name).unwrap_or_else(|| panic!("no variable {name}")).vr
-}
 
 /// The logger: C declares it variadic, which stable Rust cannot define. This non-variadic
 /// function is transmuted to the variadic pointer type; on x86_64 SysV a variadic call passes
@@ -143,8 +107,10 @@ fn instantiate(system: i32) -> Fmu {
 }
 
 fn bench<M: Measurement>(c: &mut Criterion<M>) {
-    let in_vrs = INPUTS.map(vr);
-    let out_vrs = OUTPUTS.map(vr);
+    // Value references from the generated table: the 24 inputs in BodyState order, the 27 outputs.
+    let in_vrs: Vec<u32> = INPUTS.iter().flatten().map(|v| v.info().vr).collect();
+    let out_vrs: Vec<u32> = REAL_INFO.iter().filter(|v| v.causality == Causality::Output).map(|v| v.vr).collect();
+    assert_eq!((in_vrs.len(), out_vrs.len()), (24, 27));
     assert_eq!(Real::from_vr(out_vrs[12]).map(|r| r.info().name), Some("coupler.force"));
     let mut group = c.benchmark_group("c_api_step");
     for (label, system, yaw) in [("DFC_E100", 1, false), ("QKX100_13A_yaw", 2, true)] {
