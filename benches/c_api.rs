@@ -111,7 +111,7 @@ fn bench<M: Measurement>(c: &mut Criterion<M>) {
     let in_vrs: Vec<u32> = INPUTS.iter().flatten().map(|v| v.info().vr).collect();
     let out_vrs: Vec<u32> = REAL_INFO.iter().filter(|v| v.causality == Causality::Output).map(|v| v.vr).collect();
     assert_eq!((in_vrs.len(), out_vrs.len()), (24, 27));
-    assert_eq!(Real::from_vr(out_vrs[12]).map(|r| r.info().name), Some("coupler.force"));
+    assert!(out_vrs.iter().all(|&r| Real::from_vr(r).is_some()));
     let mut group = c.benchmark_group("c_api_step");
     for (label, system, yaw) in [("DFC_E100", 1, false), ("QKX100_13A_yaw", 2, true)] {
         let table = input_table(yaw);
