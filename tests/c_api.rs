@@ -208,3 +208,45 @@ fn messages_are_printf_safe_and_errors_always_logged() {
     let msg = fmu.last_message();
     assert!(msg.contains("100%%_file.json") && msg.contains("cannot read"), "{msg}");
 }
+
+#[test]
+fn a_user_system_file_replaces_the_preset() {
+    // The QKX preset with a stiffer table (every force x 1.5), as a user would write it.
+    let text = Preset::builtin_file("QKX100_13A").unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(text).unwrap();
+    for key in ["loading_kN", "unloading_kN"] {
+        for f in v["draftGear"][key].as_array_mut().unwrap() {
+            *f = (f.as_f64().unwrap() * 1.5).into();
+        }
+    }
+    v["name"] = "Stiff13A".into();
+    let path = std::env::temp_dir().join(format!("cdg-user-system-{}.json", std::process::id()));
+    std::fs::write(&path, v.to_string()).unwrap();
+    let user = Preset::from_file(&path).unwrap();
+    let uri = format!("file://{}", path.display());
+    let fmu = Fmu::initialized("user-file", |f| {
+        for (var, value) in [
+            (coupler_draft_gear::fmi2::variables::Str::ASystemFile, uri.as_str()),
+            (coupler_draft_gear::fmi2::variables::Str::BSystemFile, path.to_str().unwrap()),
+        ] {
+            let (vr, c) = (var.info().vr, std::ffi::CString::new(value).unwrap());
+            let p = c.as_ptr();
+            assert_eq!(unsafe { fmi2SetString(f.c, &vr, 1, &p) }, Fmi2Status::Ok);
+        }
+        assert_eq!(f.set_reals(&[Real::BX, Real::BVx], &[-17.312 + 0.06, 0.01]), Fmi2Status::Ok);
+    });
+    std::fs::remove_file(&path).unwrap();
+    let connection = Connection::new(ConnectionParams::new(user.clone(), user)).unwrap();
+    let b = BodyState {
+        position: Vector3::new(-17.312 + 0.06, 0.0, 0.0),
+        velocity: Vector3::new(0.01, 0.0, 0.0),
+        ..Default::default()
+    };
+    let a = BodyState::default();
+    let want = connection.loads(&connection.initial_state(&a, &b).unwrap(), &a, &b).unwrap().coupler_force_n;
+    assert_eq!(fmu.get_real(Real::CouplerForce), want);
+    // 1.5 x the built-in 13A force at the same compression.
+    let builtin = Connection::new(ConnectionParams::symmetric(&Preset::builtin("QKX100_13A").unwrap())).unwrap();
+    let base = builtin.loads(&builtin.initial_state(&a, &b).unwrap(), &a, &b).unwrap().coupler_force_n;
+    assert!((want / base - 1.5).abs() < 0.01, "{want} vs {base}");
+}
