@@ -17,6 +17,25 @@ use nalgebra::{Rotation3, Vector3};
 const KINDS: [(&str, &str); 4] =
     [("DFC_E100", "DFC_E100"), ("QKX100_13A", "QKX100_13A"), ("DFC_E100", "QKX100_13A"), ("QKX100_13A", "Rigid")];
 
+/// Every connection kind with every combination of the two shoulder and friction laws.
+fn connections_with_all_laws(
+    kinds: impl IntoIterator<Item = (&'static str, &'static str)>,
+) -> Vec<(String, Connection)> {
+    let mut out = Vec::new();
+    for (na, nb) in kinds {
+        for shoulder in [ShoulderModel::Continuous, ShoulderModel::AsPrinted] {
+            for friction in [FrictionModel::StickSlip, FrictionModel::AsPrinted] {
+                let params = ConnectionParams::new(
+                    preset_with_models(na, shoulder, friction),
+                    preset_with_models(nb, shoulder, friction),
+                );
+                out.push((format!("{na}+{nb} {shoulder:?}/{friction:?}"), Connection::new(params).unwrap()));
+            }
+        }
+    }
+    out
+}
+
 fn preset(name: &str) -> Preset {
     Preset::builtin(name).unwrap()
 }
@@ -401,71 +420,62 @@ fn three_d_path_equals_planar_path_for_planar_states() {
     let mut rng = Rng::new(31);
     let draw = Draw { planar: true, ..WIDE };
     let mut worst = std::collections::BTreeMap::new();
-    for (na, nb) in KINDS {
-        for shoulder in [ShoulderModel::Continuous, ShoulderModel::AsPrinted] {
-            for friction in [FrictionModel::StickSlip, FrictionModel::AsPrinted] {
-                let conn = Connection::new(ConnectionParams::new(
-                    preset_with_models(na, shoulder, friction),
-                    preset_with_models(nb, shoulder, friction),
-                ))
-                .unwrap();
-                for _ in 0..5_000 {
-                    let (a3, b3) = random_pair(&mut rng, &conn, draw);
-                    let pa = PlanarBody {
-                        x: a3.position.x,
-                        y: a3.position.y,
-                        yaw: a3.yaw,
-                        vx: a3.velocity.x,
-                        vy: a3.velocity.y,
-                        yaw_rate: a3.angular_velocity.z,
-                    };
-                    let pb = PlanarBody {
-                        x: b3.position.x,
-                        y: b3.position.y,
-                        yaw: b3.yaw,
-                        vx: b3.velocity.x,
-                        vy: b3.velocity.y,
-                        yaw_rate: b3.angular_velocity.z,
-                    };
-                    let (a, b) = (pa.to_body_state(), pb.to_body_state());
-                    assert_eq!((a, b), (a3, b3));
-                    let rod = conn.rod(&a, &b).unwrap();
-                    let state = random_friction(&mut rng, &rod);
-                    let l3 = conn.loads(&state, &a, &b).unwrap();
-                    let lp = conn.loads_planar(&state, &pa, &pb);
-                    let mut cmp = |what: &'static str, x: f64, y: f64, scale: f64| {
-                        let rel = (x - y).abs() / x.abs().max(y.abs()).max(scale).max(1e-300);
-                        let w = worst.entry(what).or_insert(0.0f64);
-                        *w = w.max(rel);
-                        assert!(rel <= 1e-12, "{na}+{nb} {shoulder:?}/{friction:?} {what}: 3-D {x} vs planar {y}");
-                    };
-                    // A length round-off of 1e-12 relative moves the force by the tangent
-                    // stiffness times 1e-12 L0 (the preload ramp is 1e9 N/m): that is the
-                    // force's floor. Moments: lever arms of about C/2 = 7.8 m.
-                    let stiffness = conn.gear().tangent(l3.compression_m, l3.compression_rate_mps).0;
-                    let force_scale = l3.force_n[0].norm().max(stiffness.abs() * DEFAULT_LENGTH_M);
-                    let moment_scale = 8.0 * force_scale
-                        + l3.align_torque_nm.iter().map(|t| t.abs()).sum::<f64>()
-                        + 0.13 * l3.friction_force_n.iter().map(|f| f.abs()).sum::<f64>();
-                    for i in 0..2 {
-                        for k in 0..3 {
-                            cmp("force", l3.force_n[i][k], lp.force_n[i][k], force_scale);
-                            cmp("moment", l3.moment_nm[i][k], lp.moment_nm[i][k], moment_scale);
-                        }
-                        cmp("angle", l3.angle_rad[i], lp.angle_rad[i], 1.0);
-                        cmp("vertical angle", l3.vertical_angle_rad[i], lp.vertical_angle_rad[i], 1.0);
-                        cmp("align torque", l3.align_torque_nm[i], lp.align_torque_nm[i], moment_scale);
-                        let mu_f = 0.32 * force_scale;
-                        cmp("friction", l3.friction_force_n[i], lp.friction_force_n[i], mu_f);
-                        cmp("s*", l3.friction[i].s_star, lp.friction[i].s_star, 1.0);
-                        cmp("gear travel", l3.gear_travel_m[i], lp.gear_travel_m[i], 0.1);
-                    }
-                    cmp("coupler force", l3.coupler_force_n, lp.coupler_force_n, force_scale);
-                    cmp("compression", l3.compression_m, lp.compression_m, 0.1);
-                    cmp("compression rate", l3.compression_rate_mps, lp.compression_rate_mps, 1.0);
-                    cmp("dissipated power", l3.dissipated_power_w, lp.dissipated_power_w, force_scale);
+    for (label, conn) in connections_with_all_laws(KINDS) {
+        for _ in 0..5_000 {
+            let (a3, b3) = random_pair(&mut rng, &conn, draw);
+            let pa = PlanarBody {
+                x: a3.position.x,
+                y: a3.position.y,
+                yaw: a3.yaw,
+                vx: a3.velocity.x,
+                vy: a3.velocity.y,
+                yaw_rate: a3.angular_velocity.z,
+            };
+            let pb = PlanarBody {
+                x: b3.position.x,
+                y: b3.position.y,
+                yaw: b3.yaw,
+                vx: b3.velocity.x,
+                vy: b3.velocity.y,
+                yaw_rate: b3.angular_velocity.z,
+            };
+            let (a, b) = (pa.to_body_state(), pb.to_body_state());
+            assert_eq!((a, b), (a3, b3));
+            let rod = conn.rod(&a, &b).unwrap();
+            let state = random_friction(&mut rng, &rod);
+            let l3 = conn.loads(&state, &a, &b).unwrap();
+            let lp = conn.loads_planar(&state, &pa, &pb);
+            let mut cmp = |what: &'static str, x: f64, y: f64, scale: f64| {
+                let rel = (x - y).abs() / x.abs().max(y.abs()).max(scale).max(1e-300);
+                let w = worst.entry(what).or_insert(0.0f64);
+                *w = w.max(rel);
+                assert!(rel <= 1e-12, "{label} {what}: 3-D {x} vs planar {y}");
+            };
+            // A length round-off of 1e-12 relative moves the force by the tangent
+            // stiffness times 1e-12 L0 (the preload ramp is 1e9 N/m): that is the
+            // force's floor. Moments: lever arms of about C/2 = 7.8 m.
+            let stiffness = conn.gear().tangent(l3.compression_m, l3.compression_rate_mps).0;
+            let force_scale = l3.force_n[0].norm().max(stiffness.abs() * DEFAULT_LENGTH_M);
+            let moment_scale = 8.0 * force_scale
+                + l3.align_torque_nm.iter().map(|t| t.abs()).sum::<f64>()
+                + 0.13 * l3.friction_force_n.iter().map(|f| f.abs()).sum::<f64>();
+            for i in 0..2 {
+                for k in 0..3 {
+                    cmp("force", l3.force_n[i][k], lp.force_n[i][k], force_scale);
+                    cmp("moment", l3.moment_nm[i][k], lp.moment_nm[i][k], moment_scale);
                 }
+                cmp("angle", l3.angle_rad[i], lp.angle_rad[i], 1.0);
+                cmp("vertical angle", l3.vertical_angle_rad[i], lp.vertical_angle_rad[i], 1.0);
+                cmp("align torque", l3.align_torque_nm[i], lp.align_torque_nm[i], moment_scale);
+                let mu_f = 0.32 * force_scale;
+                cmp("friction", l3.friction_force_n[i], lp.friction_force_n[i], mu_f);
+                cmp("s*", l3.friction[i].s_star, lp.friction[i].s_star, 1.0);
+                cmp("gear travel", l3.gear_travel_m[i], lp.gear_travel_m[i], 0.1);
             }
+            cmp("coupler force", l3.coupler_force_n, lp.coupler_force_n, force_scale);
+            cmp("compression", l3.compression_m, lp.compression_m, 0.1);
+            cmp("compression rate", l3.compression_rate_mps, lp.compression_rate_mps, 1.0);
+            cmp("dissipated power", l3.dissipated_power_w, lp.dissipated_power_w, force_scale);
         }
     }
     println!("worst relative difference 3-D vs planar: {worst:?}");
@@ -1114,24 +1124,15 @@ fn jacobian_matches_finite_differences_at_random_3d_states() {
 fn dual_values_equal_the_f64_path_exactly() {
     let mut rng = Rng::new(91);
     let wide = Draw { planar: false, yaw_amp: 0.06, compression: (-0.3, 0.3) };
-    for (na, nb) in KINDS.into_iter().chain([("Rigid", "Rigid")]) {
-        for shoulder in [ShoulderModel::Continuous, ShoulderModel::AsPrinted] {
-            for friction in [FrictionModel::StickSlip, FrictionModel::AsPrinted] {
-                let conn = Connection::new(ConnectionParams::new(
-                    preset_with_models(na, shoulder, friction),
-                    preset_with_models(nb, shoulder, friction),
-                ))
-                .unwrap();
-                for k in 0..2_000 {
-                    let (a, b) = random_pair(&mut rng, &conn, if k % 2 == 0 { WIDE } else { wide });
-                    let rod = conn.rod(&a, &b).unwrap();
-                    let state = random_friction(&mut rng, &rod);
-                    let d: [f64; INPUTS] = std::array::from_fn(|_| rng.uniform(-1.0, 1.0));
-                    let (da, db) = bodies(&d);
-                    let (values, _) = conn.loads_derivative(&state, &a, &b, &da, &db).unwrap();
-                    assert_eq!(values, conn.loads(&state, &a, &b).unwrap(), "{na}+{nb}");
-                }
-            }
+    for (label, conn) in connections_with_all_laws(KINDS.into_iter().chain([("Rigid", "Rigid")])) {
+        for k in 0..2_000 {
+            let (a, b) = random_pair(&mut rng, &conn, if k % 2 == 0 { WIDE } else { wide });
+            let rod = conn.rod(&a, &b).unwrap();
+            let state = random_friction(&mut rng, &rod);
+            let d: [f64; INPUTS] = std::array::from_fn(|_| rng.uniform(-1.0, 1.0));
+            let (da, db) = bodies(&d);
+            let (values, _) = conn.loads_derivative(&state, &a, &b, &da, &db).unwrap();
+            assert_eq!(values, conn.loads(&state, &a, &b).unwrap(), "{label}");
         }
     }
     // Exactly on the slack edge and on a table breakpoint.

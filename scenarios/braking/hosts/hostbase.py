@@ -88,3 +88,29 @@ class HostSlave(Fmi2Slave):
             if vr not in settable:
                 raise TypeError(f"variable {vr} ({a.get(vr)}) is not an input or parameter")
             d[a[vr]] = float(value)
+
+
+class LongitudinalHost(HostSlave):
+    """A body with one longitudinal DOF (Mass, Wagon): parameters `mass`, `x0`, `v0`, outputs
+    x, vx, kineticEnergy, momentum. Semi-implicit Euler with the force held over the step."""
+
+    def exit_initialization_mode(self):
+        self._x = self.x0
+        self._vx = self.v0
+        self._publish()
+
+    def _advance(self, force, h):
+        """One step under `force`; returns the mean of the old and new velocity, so that a
+        force's work F h v_mean is exactly its share of the discrete kinetic-energy change."""
+        vx = self._vx
+        vx_n = vx + h * force / self.mass
+        self._x += h * vx_n
+        self._vx = vx_n
+        self._publish()
+        return 0.5 * (vx + vx_n)
+
+    def _publish(self):
+        self.x = self._x
+        self.vx = self._vx
+        self.kineticEnergy = 0.5 * self.mass * self._vx**2
+        self.momentum = self.mass * self._vx

@@ -7,10 +7,10 @@ done on the mass by Fx, with the same discrete velocities, so it equals the chan
 kinetic energy.
 """
 
-from hostbase import INPUT, OUTPUT, PARAMETER, HostSlave
+from hostbase import INPUT, OUTPUT, PARAMETER, LongitudinalHost
 
 
-class Mass(HostSlave):
+class Mass(LongitudinalHost):
     author = "CouplerDraftGear project"
     description = "Rigid mass with one longitudinal DOF"
 
@@ -29,23 +29,10 @@ class Mass(HostSlave):
         self.real("work", OUTPUT, 0.0, "work done on the mass by Fx [J]")
 
     def exit_initialization_mode(self):
-        self._x = self.x0
-        self._vx = self.v0
         self.work = 0.0
-        self._publish()
+        super().exit_initialization_mode()
 
     def do_step(self, current_time, step_size):
         h = step_size
-        vx = self._vx
-        vx_n = vx + h * self.Fx / self.mass
-        self.work += self.Fx * h * 0.5 * (vx + vx_n)
-        self._x += h * vx_n
-        self._vx = vx_n
-        self._publish()
+        self.work += self.Fx * h * self._advance(self.Fx, h)
         return True
-
-    def _publish(self):
-        self.x = self._x
-        self.vx = self._vx
-        self.kineticEnergy = 0.5 * self.mass * self._vx**2
-        self.momentum = self.mass * self._vx

@@ -10,10 +10,10 @@ dynamic braking) acts over the same ramp as the Carbody's.
 Integration: semi-implicit Euler with the input held over the step (see carbody.py).
 """
 
-from hostbase import INPUT, OUTPUT, PARAMETER, HostSlave
+from hostbase import INPUT, OUTPUT, PARAMETER, LongitudinalHost
 
 
-class Wagon(HostSlave):
+class Wagon(LongitudinalHost):
     author = "CouplerDraftGear project"
     description = "Simplified freight train: one longitudinal DOF, coupler pivot on the track centre line"
 
@@ -42,11 +42,9 @@ class Wagon(HostSlave):
         self.real("momentum", O, 0.0, "longitudinal momentum [kg m/s]")
 
     def exit_initialization_mode(self):
-        self._x = self.x0
-        self._vx = self.v0
         self.brakingWork = 0.0
         self.brakingImpulse = 0.0
-        self._publish()
+        super().exit_initialization_mode()
 
     def _braking_force(self, t):
         if t <= self.brakeStart:
@@ -57,19 +55,9 @@ class Wagon(HostSlave):
 
     def do_step(self, current_time, step_size):
         h = step_size
-        vx = self._vx
-        fb = self._braking_force(current_time + 0.5 * h) if vx > 0.0 else 0.0
-        vx_n = vx + h * (self.front_Fx - fb) / self.mass
-        self.brakingWork += fb * h * 0.5 * (vx + vx_n)
+        fb = self._braking_force(current_time + 0.5 * h) if self._vx > 0.0 else 0.0
+        v_mean = self._advance(self.front_Fx - fb, h)
+        self.brakingWork += fb * h * v_mean
         self.brakingImpulse += fb * h
         self.brakingForce = fb
-        self._x += h * vx_n
-        self._vx = vx_n
-        self._publish()
         return True
-
-    def _publish(self):
-        self.x = self._x
-        self.vx = self._vx
-        self.kineticEnergy = 0.5 * self.mass * self._vx**2
-        self.momentum = self.mass * self._vx
