@@ -45,7 +45,7 @@ done
 if ! dpkg -s libclang-dev >/dev/null 2>&1 && [ -z "${LIBCLANG_PATH:-}" ] \
     && ! ls /usr/lib/llvm-*/lib/libclang.so >/dev/null 2>&1; then
     step "installing libclang-dev (bindgen, for the fmi crate)"
-    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq libclang-dev >/dev/null
+    apt-get -o DPkg::Lock::Timeout=600 update -qq && DEBIAN_FRONTEND=noninteractive apt-get -o DPkg::Lock::Timeout=600 install -y -qq libclang-dev >/dev/null
 fi
 
 # Runs a command with its output in a log; on failure shows the log and stops.

@@ -21,7 +21,7 @@ mkdir -p "$out"
 if ! command -v valgrind >/dev/null 2>&1; then
     echo "callgrind-steps.sh: installing valgrind" >&2
     if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
-    $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq valgrind >/dev/null
+    $SUDO apt-get -o DPkg::Lock::Timeout=600 update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=600 install -y -qq valgrind >/dev/null
 fi
 bash scripts/ensure-libclang.sh
 (cd fmu-tests/rust-importer && cargo build -q --release --bin long_train --bin ltd_benchmark)

@@ -14,6 +14,6 @@ have_libclang() {
 if ! have_libclang; then
     echo "ensure-libclang: installing libclang-dev (bindgen needs it for the fmi crate)" >&2
     if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
-    $SUDO apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq libclang-dev >/dev/null
+    $SUDO apt-get -o DPkg::Lock::Timeout=600 update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=600 install -y -qq libclang-dev >/dev/null
 fi

@@ -13,7 +13,7 @@ done
 echo "windows-toolchain.sh: installing ${missing[*]} from Debian" >&2
 if [ "$(id -u)" -ne 0 ]; then SUDO=sudo; else SUDO=; fi
 log="$(mktemp)"
-if ! { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"; } >"$log" 2>&1; then
+if ! { $SUDO apt-get -o DPkg::Lock::Timeout=600 update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get -o DPkg::Lock::Timeout=600 install -y -qq --no-install-recommends "${missing[@]}"; } >"$log" 2>&1; then
     echo "windows-toolchain.sh: apt-get install failed:" >&2
     tail -n 30 "$log" >&2
     rm -f "$log"
