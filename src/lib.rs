@@ -4,9 +4,10 @@
 //! - `physics`: the pure core (docs/model.md);
 //! - `coupler`: the model behind the FMU's variables, on the core;
 //! - `runtime`: the model-independent, FMI-version-neutral instance (state machine, time
-//!   grid, logging, FMU states) and the `Model` trait;
+//!   grid, logging, FMU states), the C glue both skins share, and the `Model` trait;
 //! - `fmi2`, `fmi3`: the FMI 2.0 and FMI 3.0 C skins over the runtime (with `runtime` the only
-//!   unsafe code). Each FMU binary exports one of them (features `fmi2`, the default, and
+//!   unsafe code), generic over the model: `export_fmi2!(Model)`, `export_fmi3!(Model)`. Each
+//!   FMU binary exports one of them for the coupler (features `fmi2`, the default, and
 //!   `fmi3`);
 //! - `variables`: the variable table generated from modelDescription/variables.toml.
 #![deny(unsafe_op_in_unsafe_fn)]

@@ -11,8 +11,8 @@ use crate::physics::{
     Kinematics, Loads, Preset, ShoulderModel,
 };
 use crate::runtime::uri::resource_path;
-use crate::runtime::{Error, Model, Phase, Reader, Writer};
-use crate::variables::{Causality, Integer, Real, Str, GUID, INTEGER_ITEMS};
+use crate::runtime::{Error, Fmi3Variable, Model, Outcome, Phase, Reader, Writer};
+use crate::variables::{Causality, Integer, Real, Str, VarInfo, GUID, INTEGER_ITEMS};
 use std::path::{Path, PathBuf};
 
 pub mod bindings {
@@ -265,10 +265,10 @@ impl Coupler {
 
     /// Before initialization ends the inputs may not be set yet: impossible geometry then
     /// gives zero outputs and a warning naming the cause, never an error.
-    fn before_initialization(&self, e: Error) -> Result<Error, Error> {
+    fn before_initialization(&self, e: Error) -> Result<Outcome, Error> {
         match e {
             Error::ImpossibleGeometry(m) | Error::NotFinite(m) if !self.initialized => {
-                Ok(Error::Warning(format!("{m}; the outputs are 0 until the inputs are set (initialization mode)")))
+                Ok(Outcome::Warning(format!("{m}; the outputs are 0 until the inputs are set (initialization mode)")))
             }
             e => Err(e),
         }
@@ -329,11 +329,6 @@ impl Coupler {
                 if !value.is_finite() {
                     return Err(Error::Refused(format!("`{}` = {value} refused: inputs must be finite", info.name)));
                 }
-                // A value set without a derivative is held over the next step.
-                if self.moving {
-                    self.input_rates[k] = 0.0;
-                    self.moving = self.input_rates.iter().any(|&d| d != 0.0);
-                }
                 if self.inputs[k] != value {
                     self.inputs[k] = value;
                     self.loads = None;
@@ -373,6 +368,7 @@ impl Coupler {
 
 impl Model for Coupler {
     const INSTANTIATION_TOKEN: &'static str = GUID;
+    const FMI3_INSTANTIATION_TOKEN: &'static str = crate::fmi3::INSTANTIATION_TOKEN;
 
     /// Reads the presets from `resources/presets/<name>.json`.
     fn instantiate(resources: &Path) -> Result<Coupler, Error> {
@@ -402,7 +398,15 @@ impl Model for Coupler {
         Ok(model)
     }
 
-    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Error> {
+    fn real_variable(vr: u32) -> Option<&'static VarInfo<f64>> {
+        Real::from_vr(vr).map(Real::info)
+    }
+
+    fn fmi3_variable(vr: u32) -> Option<Fmi3Variable> {
+        crate::fmi3::lookup(vr).map(crate::fmi3::Variable::described)
+    }
+
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Outcome, Error> {
         let (mut needs_loads, mut needs_build) = (false, false);
         for &vr in vrs {
             match REAL_BINDINGS[real(vr)? as usize] {
@@ -411,10 +415,10 @@ impl Model for Coupler {
                 _ => {}
             }
         }
-        let mut warning = None;
+        let mut outcome = Outcome::Ok;
         if needs_loads {
             if let Err(e) = self.refresh_loads() {
-                warning = Some(self.before_initialization(e)?);
+                outcome = self.before_initialization(e)?;
             }
         }
         if needs_build {
@@ -433,7 +437,7 @@ impl Model for Coupler {
                 RealBinding::Effective { side, field } => self.effective[side][field],
             };
         }
-        warning.map_or(Ok(()), Err)
+        Ok(outcome)
     }
 
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), Error> {
@@ -507,7 +511,7 @@ impl Model for Coupler {
         knowns: &[u32],
         seed: &[f64],
         values: &mut [f64],
-    ) -> Result<(), Error> {
+    ) -> Result<Outcome, Error> {
         let mut direction = [0.0; N_INPUTS];
         for (&vr, &dv) in knowns.iter().zip(seed) {
             let var = real(vr)?;
@@ -517,9 +521,9 @@ impl Model for Coupler {
             }
             direction[k] += dv;
         }
-        let (tangent, warning) = match self.tangent(&direction) {
-            Ok(t) => (t, None),
-            Err(e) => (Loads::zero(), Some(self.before_initialization(e)?)),
+        let (tangent, outcome) = match self.tangent(&direction) {
+            Ok(t) => (t, Outcome::Ok),
+            Err(e) => (Loads::zero(), self.before_initialization(e)?),
         };
         for (&vr, slot) in unknowns.iter().zip(values.iter_mut()) {
             let var = real(vr)?;
@@ -530,7 +534,7 @@ impl Model for Coupler {
                 _ => return Err(Error::Refused(format!("unknown `{}` is not an output", var.info().name))),
             };
         }
-        warning.map_or(Ok(()), Err)
+        Ok(outcome)
     }
 
     fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), Error> {
@@ -547,7 +551,8 @@ impl Model for Coupler {
                 return Err(Error::Refused(format!("`{name}`: derivative {value} refused: must be finite")));
             }
             self.input_rates[k] = value;
-            self.moving |= value != 0.0;
+            // Zero rates everywhere: the step holds the inputs instead of extrapolating.
+            self.moving = value != 0.0 || (self.moving && self.input_rates.iter().any(|&d| d != 0.0));
         }
         Ok(())
     }

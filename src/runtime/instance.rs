@@ -2,7 +2,7 @@
 
 use super::logging::{Category, LogSink, Logger};
 use super::snapshot::{self, Writer};
-use super::{Error, Model, Phase, Status};
+use super::{Error, Model, Outcome, Phase, Status};
 use std::ffi::CString;
 
 /// States of a co-simulation instance. The FMU is synchronous: no step is ever in progress.
@@ -139,12 +139,12 @@ impl<M: Model> Instance<M> {
 
     /// Runs one call: the state check, the call log, the body, then the status to return
     /// with its message logged.
-    pub fn call(
+    pub fn call<R: Into<Outcome>>(
         &mut self,
         name: &str,
         allowed: StateSet,
         details: impl FnOnce() -> String,
-        body: impl FnOnce(&mut Self) -> Result<(), Error>,
+        body: impl FnOnce(&mut Self) -> Result<R, Error>,
     ) -> Status {
         if self.logger.logs_calls() {
             self.logger.log(Status::Ok, Category::Calls, &format!("{name}({})", details()));
@@ -154,19 +154,19 @@ impl<M: Model> Instance<M> {
         } else if !allowed.contains(self.now.state) {
             Err(Error::Refused(format!("{name} is not allowed in state {}", (self.state_names)(self.now.state))))
         } else {
-            body(self)
+            body(self).map(Into::into)
         };
-        match result {
-            Ok(()) => Status::Ok,
-            Err(e) => {
-                let status = e.status();
-                self.logger.log(status, Category::for_status(status), &format!("{name}: {}", e.message()));
-                if status == Status::Fatal {
-                    self.now.state = State::Fatal;
-                }
-                status
-            }
+        let status = Status::of(result.as_ref());
+        let message = match &result {
+            Ok(Outcome::Ok) => return status,
+            Ok(Outcome::Warning(m)) => m.as_str(),
+            Err(e) => e.message(),
+        };
+        self.logger.log(status, Category::for_status(status), &format!("{name}: {message}"));
+        if status == Status::Fatal {
+            self.now.state = State::Fatal;
         }
+        status
     }
 
     /// A panic caught by the skin: logged, and the instance is unusable from now on.
@@ -255,7 +255,7 @@ impl<M: Model> Instance<M> {
 
     // ------------------------------------------------------------ values
 
-    pub fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Error> {
+    pub fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Outcome, Error> {
         self.now.model.get_reals(vrs, values)
     }
 
@@ -306,7 +306,7 @@ impl<M: Model> Instance<M> {
         knowns: &[u32],
         seed: &[f64],
         values: &mut [f64],
-    ) -> Result<(), Error> {
+    ) -> Result<Outcome, Error> {
         self.now.model.directional_derivative(unknowns, knowns, seed, values)
     }
 

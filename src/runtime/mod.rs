@@ -1,35 +1,48 @@
 //! The model-independent FMU runtime, FMI-version-neutral: the instance life cycle (state
-//! machine), the communication time grid, logging, FMU states and their serialization. A
-//! skin (`crate::fmi2`, an FMI 3.0 one beside it) is thin C glue over it: check pointers,
-//! turn C arrays into slices, catch panics, and call one [`Instance`] method per function.
+//! machine), the communication time grid, logging, FMU states and their serialization, and
+//! the C-facing glue both skins share. A skin (`crate::fmi2`, `crate::fmi3`) is a macro that
+//! defines its standard's extern "C" functions for any [`Model`]: it turns C arrays into
+//! slices and calls one [`Instance`] method per function through [`c_glue`].
 //!
-//! # For a skin
-//! - `Instance::<M>::new(sink, state_names, name, logging_on, model)`; the skin implements
-//!   [`LogSink`] with its C logger callback (the runtime prefixes every line with
-//!   `[instanceName] `), and [`StateNames`] gives its standard's names of the states for the
-//!   messages. Function names come from the skin too (`call`'s `name`); the runtime's own
-//!   messages use only words both standards share (startTime, communicationStepSize, ...).
-//! - Each call: `instance.call(name, allowed, details, |inst| ...)` checks that the call is
+//! # Exporting a model as an FMU
+//! 1. Implement [`Model`] (values by value reference, life cycle, derivatives, encoding of the
+//!    state; its description: instantiation tokens, Real variables, FMI 3.0 layout).
+//! 2. In the model's cdylib crate, depending on this one with `default-features = false` (the
+//!    features `fmi2`/`fmi3` export this crate's own model): `export_fmi2!(crate::MyModel);`
+//!    or `export_fmi3!(crate::MyModel);`, one per binary (each defines the `#[no_mangle]`
+//!    symbols of its standard).
+//!
+//! # The layers
+//! - [`c_glue`]: what every C function needs, generic over the model: `run` (the panic
+//!   firewall around one call: a NULL instance is Error, a panic Fatal and the instance
+//!   unusable), `instantiate` (instance-name check, the skin's own argument checks, the model
+//!   from its resources, the call log line) and `free`, `set_debug_logging`, and the FMU-state
+//!   functions (get, set, size, serialize, deserialize; `c_args::free_state` frees).
+//! - [`Instance`]: `instance.call(name, allowed, details, |inst| ...)` checks that the call is
 //!   allowed in the current [`State`] (`allowed` is the skin's row of its standard's table,
 //!   a [`StateSet`]), logs the call when the `logCalls` category is on, runs the body and turns
-//!   its `Result<(), Error>` into the [`Status`] to return, logging any message. On a panic
-//!   the skin calls `instance.fatal(message)`.
+//!   its result into the [`Status`] to return, logging any message. The skin implements
+//!   [`LogSink`] with its C logger callback (the runtime prefixes every line with
+//!   `[instanceName] `) and names the states in its standard's words ([`StateNames`]); the
+//!   runtime's own messages use only words both standards share (startTime, ...).
 //! - Getters and setters take value references and slices: `get_reals`, `set_reals`,
 //!   `get_integers`, ..., `directional_derivative`, `set_input_derivatives`,
 //!   `output_derivatives`; life cycle `setup_experiment`, `enter_initialization_mode`,
 //!   `exit_initialization_mode`, `do_step`, `terminate`, `reset`; FMU states `snapshot`,
 //!   `restore`, `serialize`, `deserialize`.
+//! - Rules of one standard stay in its skin: FMI 2.0 holds an input set without its
+//!   derivative over the next step (fmi2SetReal sets the derivative to 0), while in FMI 3.0
+//!   `der(u)` is a variable of its own that setting u leaves alone.
 //!
-//! # The model trait
-//! [`Model`] is what the runtime needs of a model: values by value reference (Real as f64,
-//! choices as i32 codes, strings), whether a value may be set in the current [`Phase`],
-//! entering and leaving initialization, a step over a communication interval, directional
-//! and output derivatives (first order), and encoding its whole state for serialization.
-//! Every failure is one [`Error`]; [`Error::status`] is the one place where an error becomes
-//! an FMI status: a refused argument or setting is Error, impossible geometry Discard, a
-//! usable result with a caveat (e.g. outputs before the inputs are set) Warning.
+//! # Outcomes and statuses
+//! A call that did its work returns [`Outcome::Ok`] or [`Outcome::Warning`] (usable results
+//! with a caveat, e.g. outputs before the inputs are set); one that did not, an [`Error`]
+//! naming why. [`Status::of`] is the one place where either becomes a status: a warning is
+//! Warning, a refused argument or setting Error, impossible geometry Discard, a broken
+//! instance Fatal. Each skin only renames the [`Status`] as its C enum.
 
 pub mod c_args;
+pub mod c_glue;
 pub mod instance;
 pub mod logging;
 pub mod snapshot;
@@ -39,6 +52,7 @@ pub use instance::{Instance, Snapshot, State, StateNames, StateSet};
 pub use logging::{Category, LogSink, Logger};
 pub use snapshot::{Reader, Writer};
 
+use crate::variables::VarInfo;
 use std::path::Path;
 
 /// The status of a call, common to FMI 2.0 and 3.0 (each skin maps it to its C enum).
@@ -67,22 +81,52 @@ pub enum Error {
     NotFinite(String),
     /// Information the FMU does not have (e.g. status kinds of an asynchronous FMU).
     Unavailable(String),
-    /// The call did its work and its results are usable, with a caveat the message names
-    /// (e.g. outputs read before the inputs are set).
-    Warning(String),
     /// The instance cannot be used any more.
     Fatal(String),
 }
 
-impl Error {
-    /// The one mapping from errors to statuses.
-    pub fn status(&self) -> Status {
-        match self {
-            Error::Warning(_) => Status::Warning,
-            Error::ImpossibleGeometry(_) | Error::NotFinite(_) | Error::Unavailable(_) => Status::Discard,
-            Error::Refused(_) | Error::Configuration(_) => Status::Error,
-            Error::Fatal(_) => Status::Fatal,
+/// A call that did its work: its results are usable, possibly with a caveat.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    Ok,
+    /// Usable results with a caveat the message names (e.g. outputs read before the inputs
+    /// are set).
+    Warning(String),
+}
+
+/// A body that returns nothing to say succeeded plainly.
+impl From<()> for Outcome {
+    fn from(_: ()) -> Outcome {
+        Outcome::Ok
+    }
+}
+
+impl Outcome {
+    /// Keeps a warning: of several, the last one.
+    pub fn and(self, next: Outcome) -> Outcome {
+        match next {
+            Outcome::Ok => self,
+            warning => warning,
         }
+    }
+}
+
+impl Status {
+    /// The one mapping from outcomes and errors to statuses.
+    pub fn of(result: Result<&Outcome, &Error>) -> Status {
+        match result {
+            Ok(Outcome::Ok) => Status::Ok,
+            Ok(Outcome::Warning(_)) => Status::Warning,
+            Err(Error::ImpossibleGeometry(_) | Error::NotFinite(_) | Error::Unavailable(_)) => Status::Discard,
+            Err(Error::Refused(_) | Error::Configuration(_)) => Status::Error,
+            Err(Error::Fatal(_)) => Status::Fatal,
+        }
+    }
+}
+
+impl Error {
+    pub fn status(&self) -> Status {
+        Status::of(Err(self))
     }
 
     pub fn message(&self) -> &str {
@@ -92,7 +136,6 @@ impl Error {
             | Error::ImpossibleGeometry(m)
             | Error::NotFinite(m)
             | Error::Unavailable(m)
-            | Error::Warning(m)
             | Error::Fatal(m) => m,
         }
     }
@@ -106,7 +149,6 @@ impl Error {
             Error::ImpossibleGeometry(m) => Error::ImpossibleGeometry(wrap(m)),
             Error::NotFinite(m) => Error::NotFinite(wrap(m)),
             Error::Unavailable(m) => Error::Unavailable(wrap(m)),
-            Error::Warning(m) => Error::Warning(wrap(m)),
             Error::Fatal(m) => Error::Fatal(wrap(m)),
         }
     }
@@ -120,17 +162,25 @@ pub enum Phase {
     Stepping,
 }
 
-/// What the runtime needs of a model. Clone = an FMU state.
+/// What the runtime and the skins need of a model. Clone = an FMU state.
 pub trait Model: Clone {
-    /// The model's identity: a serialized state must carry it (a skin may check an argument
-    /// of instantiation against it).
+    /// The model's identity: a serialized state must carry it, and the FMI 2.0 skin checks
+    /// the fmuGUID of instantiation against it.
     const INSTANTIATION_TOKEN: &'static str;
+    /// The instantiationToken of the FMI 3.0 model description.
+    const FMI3_INSTANTIATION_TOKEN: &'static str;
 
     /// A new model from the FMU's resources folder.
     fn instantiate(resources: &Path) -> Result<Self, Error>;
 
+    /// What the model description says of a Real variable (None: no such value reference).
+    fn real_variable(vr: u32) -> Option<&'static VarInfo<f64>>;
+    /// The variable an FMI 3.0 value reference designates (FMI 3.0 numbers all variables in
+    /// one space, this runtime by type: the model's layout maps one onto the other).
+    fn fmi3_variable(vr: u32) -> Option<Fmi3Variable>;
+
     /// Reals by value reference; outputs for the inputs now set.
-    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), Error>;
+    fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Outcome, Error>;
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), Error>;
     /// Integers (choices, as their 1-based codes).
     fn get_integers(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Error>;
@@ -157,7 +207,7 @@ pub trait Model: Clone {
         knowns: &[u32],
         seed: &[f64],
         values: &mut [f64],
-    ) -> Result<(), Error>;
+    ) -> Result<Outcome, Error>;
     /// Time derivatives of inputs over the next step (order 1: linear extrapolation).
     fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), Error>;
     /// The first time derivatives of inputs now set (FMI 3.0 reads them as variables).
@@ -169,6 +219,20 @@ pub trait Model: Clone {
     fn encode(&self, w: &mut Writer);
     /// Reads what `encode` wrote into a copy of this model (same resources).
     fn decode(&self, r: &mut Reader) -> Result<Self, Error>;
+}
+
+/// What an FMI 3.0 value reference designates, with the model's description of it (its
+/// `vr` is the runtime's value reference of its type).
+#[derive(Clone, Copy, Debug)]
+pub enum Fmi3Variable {
+    Float64(&'static VarInfo<f64>),
+    /// A choice, as its Integer code.
+    Enumeration(&'static VarInfo<i32>),
+    String(&'static VarInfo<&'static str>),
+    /// `der(u)` of Float64 input u.
+    InputDerivative(&'static VarInfo<f64>),
+    /// The independent variable.
+    Time,
 }
 
 /// The refusal for a model without variables of a type.
