@@ -561,7 +561,8 @@ fn a_discarded_step_stays_in_step_mode_and_reports_the_time_reached() {
     assert_eq!(last, 0.01, "lastSuccessfulTime: the step did not advance");
     let log = fmu.log();
     let line = log.last().unwrap();
-    assert_eq!(line.0, Fmi3Status::Discard);
+    // Logged as a Warning (shown by libcosim by default), in the Discard category.
+    assert_eq!((line.0, line.1.as_str()), (Fmi3Status::Warning, "logStatusDiscard"));
     assert!(line.2.contains("impossible geometry"), "{line:?}");
     // Other inputs, the same communication point: the step goes through.
     assert_eq!(fmu.set_reals(&[Real::BX], &[-17.3]), Fmi3Status::Ok);

@@ -103,6 +103,48 @@ fn outputs_are_readable_with_a_warning_in_initialization_with_all_inputs_zero() 
 }
 
 #[test]
+fn inputs_impossible_when_initialization_ends_are_provisional_until_the_first_step() {
+    // Upstream FMUs that report their states only after their own initialization: the master
+    // ends the coupler's initialization with both bodies at the origin.
+    let starts: Vec<f64> = INPUTS.iter().map(|v| v.info().start).collect();
+    let late = Fmu::new("late");
+    assert_eq!(late.enter_initialization(None), Fmi2Status::Ok);
+    assert_eq!(late.set_reals(&INPUTS, &[0.0; 24]), Fmi2Status::Ok);
+    assert_eq!(late.exit_initialization(), Fmi2Status::Warning);
+    let last = late.log().last().cloned().unwrap();
+    assert_eq!((last.0, last.1.as_str()), (Fmi2Status::Warning, "logStatusWarning"));
+    assert!(last.2.starts_with("[late] fmi2ExitInitializationMode: impossible geometry"), "{}", last.2);
+    assert!(last.2.contains("provisional"), "{}", last.2);
+    // Before the first step the outputs stay finite (zero), with the warning.
+    let (status, values) = late.get_reals(&outputs());
+    assert_eq!(status, Fmi2Status::Warning);
+    assert!(values.iter().all(|&v| v == 0.0), "{values:?}");
+    // The first step judges the inputs it then has: still impossible, it is discarded.
+    let stuck = Fmu::new("stuck");
+    assert_eq!(stuck.enter_initialization(None), Fmi2Status::Ok);
+    assert_eq!(stuck.set_reals(&INPUTS, &[0.0; 24]), Fmi2Status::Ok);
+    assert_eq!(stuck.exit_initialization(), Fmi2Status::Warning);
+    assert_eq!(stuck.do_step(0.0, 1e-3), Fmi2Status::Discard);
+    // Once the master has set them, the state is committed at these inputs, as if
+    // initialization had ended there: the same numbers as an instance initialized normally.
+    assert_eq!(late.set_reals(&INPUTS, &starts), Fmi2Status::Ok);
+    let normal = Fmu::initialized("normal", |_| {});
+    let bx = starts[INPUTS.iter().position(|&v| v == Real::BX).unwrap()];
+    for k in 0..3 {
+        let (late_out, normal_out) = (late.get_reals(&outputs()), normal.get_reals(&outputs()));
+        assert_eq!(late_out.0, Fmi2Status::Ok);
+        assert_eq!(late_out, normal_out);
+        let t = k as f64 * 1e-3;
+        for fmu in [&late, &normal] {
+            // The first step at the inputs of the end of initialization, then into buff.
+            assert_eq!(fmu.set_real(Real::BX, bx + 0.02 * k as f64), Fmi2Status::Ok);
+            assert_eq!(fmu.do_step(t, 1e-3), Fmi2Status::Ok);
+        }
+    }
+    assert_eq!(late.get_reals(&outputs()), normal.get_reals(&outputs()));
+}
+
+#[test]
 fn impossible_geometry_in_step_mode_is_discard_everywhere_and_always_logged() {
     let fmu = Fmu::initialized("stepping", |_| {});
     // Every category off: the reason must reach the logger anyway.
@@ -120,7 +162,8 @@ fn impossible_geometry_in_step_mode_is_discard_everywhere_and_always_logged() {
     let log = fmu.log();
     assert_eq!(log.len(), n0 + 3, "one line per refused call: {log:?}");
     for (line, call) in log[n0..].iter().zip(["fmi2GetReal", "fmi2GetDirectionalDerivative", "fmi2DoStep"]) {
-        assert_eq!((line.0, line.1.as_str()), (Fmi2Status::Discard, "logStatusDiscard"));
+        // Logged as a Warning (shown by libcosim by default), in the Discard category.
+        assert_eq!((line.0, line.1.as_str()), (Fmi2Status::Warning, "logStatusDiscard"));
         assert!(line.2.contains(call) && line.2.contains("impossible geometry"), "{line:?}");
     }
     let mut status = Fmi2Status::Ok;

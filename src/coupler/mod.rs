@@ -102,7 +102,8 @@ pub struct Coupler {
     /// Built when initialization starts; rebuilt if a parameter changes during it.
     connection: Option<Connection>,
     state: ConnectionState,
-    /// Friction states are referenced to the angles at the end of initialization.
+    /// Friction states are referenced to the angles at the end of initialization, or at the
+    /// first step if the inputs at its end were impossible (then still provisional).
     initialized: bool,
     /// Loads for the inputs now set (None: inputs or state changed since).
     loads: Option<Loads>,
@@ -263,13 +264,14 @@ impl Coupler {
         Ok(())
     }
 
-    /// Before initialization ends the inputs may not be set yet: impossible geometry then
-    /// gives zero outputs and a warning naming the cause, never an error.
+    /// Until the state is committed (the end of initialization, or the first step) the inputs
+    /// may not be set yet: impossible geometry then gives zero outputs and a warning naming
+    /// the cause, never an error.
     fn before_initialization(&self, e: Error) -> Result<Error, Error> {
         match e {
-            Error::ImpossibleGeometry(m) | Error::NotFinite(m) if !self.initialized => {
-                Ok(Error::Warning(format!("{m}; the outputs are 0 until the inputs are set (initialization mode)")))
-            }
+            Error::ImpossibleGeometry(m) | Error::NotFinite(m) if !self.initialized => Ok(Error::Warning(format!(
+                "{m}; the outputs are 0 until the inputs are set (they are provisional until the first step)"
+            ))),
             e => Err(e),
         }
     }
@@ -481,12 +483,23 @@ impl Model for Coupler {
         self.build()
     }
 
+    /// Parameters and files are judged here; the inputs are not: a master may still update
+    /// them before the first step (upstream FMUs that report only after their own
+    /// initialization). Impossible inputs leave the state uncommitted until the first step.
     fn exit_initialization(&mut self) -> Result<(), Error> {
         let (a, b) = bodies(&self.inputs);
-        self.state = self.connection()?.initial_state(&a, &b).map_err(geometry)?;
-        self.initialized = true;
         self.loads = None;
-        Ok(())
+        match self.connection()?.initial_state(&a, &b) {
+            Ok(state) => {
+                self.state = state;
+                self.initialized = true;
+                Ok(())
+            }
+            Err(e) => Err(Error::Warning(format!(
+                "{}; the inputs are taken as provisional: nothing is committed, the first step judges the inputs it then has",
+                geometry(e).message()
+            ))),
+        }
     }
 
     fn step(&mut self, h: f64) -> Result<(), Error> {
@@ -498,6 +511,8 @@ impl Model for Coupler {
         if step::step(connection, &mut self.state, loads, &mut self.inputs, rates, h).map_err(geometry)? {
             self.loads = None;
         }
+        // A state left provisional by the end of initialization is committed by this step.
+        self.initialized = true;
         Ok(())
     }
 

@@ -197,9 +197,12 @@ impl<M: Model> Instance<M> {
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
-        self.now.model.exit_initialization()?;
-        self.now.state = State::StepComplete;
-        Ok(())
+        let result = self.now.model.exit_initialization();
+        // A Warning is a usable result: the instance steps on.
+        if matches!(result, Ok(()) | Err(Error::Warning(_))) {
+            self.now.state = State::StepComplete;
+        }
+        result
     }
 
     pub fn terminate(&mut self) -> Result<(), Error> {

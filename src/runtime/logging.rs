@@ -66,11 +66,15 @@ impl Logger {
     }
 
     /// Discards, errors and fatal errors are always logged, whatever the categories: a
-    /// master never gets them without being told why.
+    /// master never gets them without being told why. A Discard's reason goes to the logger
+    /// with status Warning (its category still says Discard): libcosim logs an FMU's Discard
+    /// messages at debug level, hidden by default, and Warning is shown by default by every
+    /// master (libcosim, fmpy, OMSimulator).
     pub fn log(&self, status: Status, category: Category, message: &str) {
         let always = matches!(category, Category::Discard | Category::Error | Category::Fatal);
         if always || self.enabled[category as usize] {
-            self.sink.log(status, category.name(), &format!("[{}] {message}", self.instance_name));
+            let shown = if status == Status::Discard { Status::Warning } else { status };
+            self.sink.log(shown, category.name(), &format!("[{}] {message}", self.instance_name));
         }
     }
 
