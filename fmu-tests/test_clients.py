@@ -96,18 +96,20 @@ def test_fmutool_check_finds_no_error_in_the_coupler_fmu(fmu_path):
     assert "ERROR" not in out, out
 
 
-@pytest.fixture(scope="module")
-def container(fmu_path, tmp_path_factory):
+@pytest.fixture(scope="module", params=[False, True], ids=["reporting", "late-reporting"])
+def container(request, fmu_path, tmp_path_factory):
     """The three-car example as an FMU Manipulation Toolbox container (fmucontainer, from the
-    JSON description build_ssp.container_json writes)."""
+    JSON description build_ssp.container_json writes); also with carbodies that report their
+    states only after initialization (the couplers' initialization then ends with both bodies
+    at the origin)."""
     workdir = tmp_path_factory.mktemp("container")
-    train = build_ssp.three_car(Path(fmu_path), build_hosts.build())
+    train = build_ssp.three_car(Path(fmu_path), build_hosts.build(), late_reporting=request.param)
     for fmu in {c.fmu for c in train.components()}:
         shutil.copy(fmu, workdir / fmu.name)
-    (workdir / "three-car.json").write_text(json.dumps(build_ssp.container_json(train), indent=1))
-    res = subprocess.run([str(BIN / "fmucontainer"), "-container", "three-car.json", "-fmu-directory", "."],
+    (workdir / f"{train.name}.json").write_text(json.dumps(build_ssp.container_json(train), indent=1))
+    res = subprocess.run([str(BIN / "fmucontainer"), "-container", f"{train.name}.json", "-fmu-directory", "."],
                          cwd=workdir, capture_output=True, text=True)
-    fmu = workdir / "three-car.fmu"
+    fmu = workdir / f"{train.name}.fmu"
     assert res.returncode == 0 and fmu.exists(), res.stdout + res.stderr
     return fmu
 
@@ -118,15 +120,24 @@ def test_fmutool_check_finds_no_error_in_the_container(container):
     assert "No semantic error" in out, out
 
 
-def test_container_in_fmpy_runs_as_the_jacobi_master(container, fmu_path, tmp_path):
+CONTAINER_STOP_S = 1.5
+
+
+@pytest.fixture(scope="module")
+def three_car_jacobi(fmu_path, tmp_path_factory):
+    """The three-car package in the project's master with the Jacobi exchange."""
+    packages = build_ssp.build(tmp_path_factory.mktemp("ssp"), fmu_path)
+    system = run_ssp.System(packages["three-car"])
+    return run_ssp.run_project(system, CONTAINER_STOP_S, build_ssp.STEP_S, "jacobi")[0]
+
+
+def test_container_in_fmpy_runs_as_the_jacobi_master(container, three_car_jacobi):
     """fmpy's simulate_fmu on the container (1 ms steps) gives the project's Jacobi master's
-    numbers to round-off: the container steps every FMU with the values of the previous step."""
+    numbers to round-off: the container steps every FMU with the values of the previous step.
+    Late-reporting carbodies change nothing."""
     from fmpy import simulate_fmu
 
-    stop = 1.5
-    packages = build_ssp.build(tmp_path, fmu_path)
-    system = run_ssp.System(packages["three-car"])
-    ref, _ = run_ssp.run_project(system, stop, build_ssp.STEP_S, "jacobi")
+    stop, ref = CONTAINER_STOP_S, three_car_jacobi
     keys = [("coupler1", "coupler.force"), ("coupler2", "coupler.force"), ("coupler2", "a.frictionForce"),
             ("car3", "x"), ("car2", "yaw")]
     res = simulate_fmu(str(container), stop_time=stop, step_size=build_ssp.STEP_S,

@@ -1,6 +1,11 @@
 """What masters written elsewhere do, through fmpy's FMU2Slave on the packaged .fmu: write
 back every declared start value, read the outputs in initialization mode with all inputs 0
-(libcosim), step into impossible geometry; and that every log line names the instance."""
+(libcosim), step into impossible geometry; and that every log line names the instance. And
+that the reasons reach the user at libcosim's default log level."""
+
+import subprocess
+import sys
+import textwrap
 
 import pytest
 from fmpy import extract, read_model_description
@@ -75,6 +80,8 @@ def test_outputs_with_all_inputs_zero_in_initialization_warn_and_are_finite(unpa
 
 
 def test_impossible_geometry_in_step_mode_is_discard_with_the_reason_logged(unpacked):
+    """The call returns Discard; its reason goes to the logger with status Warning (libcosim
+    shows Warning by default, Discard only at debug level), in the category logStatusDiscard."""
     f = Logged(unpacked, "car 3")  # logging off: the reason must arrive anyway
     f.s.setupExperiment(startTime=0.0)
     f.s.enterInitializationMode()
@@ -84,7 +91,32 @@ def test_impossible_geometry_in_step_mode_is_discard_with_the_reason_logged(unpa
         with pytest.raises(FMICallException) as e:
             call()
         assert e.value.status == DISCARD
-    assert [l[0] for l in f.lines] == [DISCARD, DISCARD]
+    assert [l[0] for l in f.lines] == [WARNING, WARNING]
     for _, category, message in f.lines:
         assert category == "logStatusDiscard" and message.startswith("[car 3] ") and "impossible geometry" in message
     f.s.freeInstance()
+
+
+def test_libcosim_shows_the_reasons_at_warning_level(fmu_path):
+    """A coupler alone in libcosim, its initialization ended with the bodies 100 m apart
+    (a Warning), then a step into that geometry (Discard: step() is False). libcosimpy by
+    default prints every level (down to trace); a user who keeps warnings and errors, as the
+    project's scripts do, gets both reasons (libcosim logs a Discard message at debug level,
+    so the FMU sends it with status Warning). In a fresh process: the level is global."""
+    script = textwrap.dedent(f"""
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimSlave import CosimLocalSlave
+        log_output_level(CosimLogLevel.WARNING)
+        ex = CosimExecution.from_step_size(1_000_000)
+        i = ex.add_local_slave(CosimLocalSlave({str(fmu_path)!r}, "lonely"))
+        vr = {{v.name.decode(): v.reference for v in ex.slave_variables(i)}}
+        assert ex.real_initial_value(i, vr["b.x"], -100.0)
+        print("step:", ex.step(), flush=True)
+    """)
+    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    out = res.stdout + res.stderr
+    assert res.returncode == 0, out
+    assert "step: False" in out, out
+    assert "[lonely] fmi2ExitInitializationMode: impossible geometry" in out, out
+    assert "[FMI status=warning, category=logStatusDiscard] [lonely] fmi2DoStep: impossible geometry" in out, out

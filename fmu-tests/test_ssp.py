@@ -12,6 +12,11 @@ What is compared with what, and why the tolerances:
   to round-off (1e-6 of each output's largest value: libcosim counts time in integer
   nanoseconds and fmpy.ssp by adding the step, so the braking ramp sees times a few ulp
   apart; the stick-slip friction makes such differences grow, measured 1e-10);
+- the three-car train with late-reporting carbodies (x = vx = 0 until their
+  exitInitializationMode) in libcosim, fmpy.ssp and the project's master against the same
+  train with carbodies that report at once: the couplers end their initialization with
+  impossible inputs (a Warning), commit their state at the first step, and give the same
+  numbers to round-off;
 - Jacobi against Gauss-Seidel: the coupling scheme. Jacobi hands the couplers' loads to the
   bodies one step (1 ms) late, which shifts every slack closure and impact by about a step
   (pointwise differences are then as large as the force itself around those instants), but
@@ -52,6 +57,11 @@ def three_car(packages):
 
 
 @pytest.fixture(scope="module")
+def late_three_car(packages):
+    return run_ssp.System(packages["three-car-late-reporting"])
+
+
+@pytest.fixture(scope="module")
 def three_car_jacobi(three_car):
     return run_ssp.run_project(three_car, THREE_CAR_S, STEP, "jacobi")[0]
 
@@ -69,7 +79,7 @@ def assert_round_off_equal(got, ref, keys=None):
 
 
 def test_packages_hold_the_ssd_the_fmus_and_one_parameter_file_per_component(packages):
-    assert set(packages) == {f"braking-{c}" for c in braking.CASES} | {"three-car"}
+    assert set(packages) == {f"braking-{c}" for c in braking.CASES} | {"three-car", "three-car-late-reporting"}
     for name, path in packages.items():
         system = run_ssp.System(path)  # fmpy.ssp validates the SSD and the .ssv files
         with zipfile.ZipFile(path) as z:
@@ -80,7 +90,7 @@ def test_packages_hold_the_ssd_the_fmus_and_one_parameter_file_per_component(pac
             assert f"resources/{c.name}.ssv" in names
             assert system.parameters[c.name], c.name
         assert system.step == STEP
-        assert system.stop_time == (THREE_CAR_S if name == "three-car" else 40.0)
+        assert system.stop_time == (THREE_CAR_S if name.startswith("three-car") else 40.0)
 
 
 def bound(system, component):
@@ -162,6 +172,33 @@ def test_libcosim_applies_the_bound_choices(three_car, fmu_path):
         assert observer.last_integer_values(index[c], [refs[c][n] for n in names]) == codes, c
     assert largest_friction["coupler1"] == 0.0
     assert largest_friction["coupler2"] > 10e3
+
+
+def test_late_reporting_carbodies_change_nothing_in_the_project_master(late_three_car, three_car_jacobi,
+                                                                     three_car_gauss_seidel):
+    assert bound(late_three_car, "car2")["lateReporting"] == ("Integer", "1")
+    got, _ = run_ssp.run_project(late_three_car, THREE_CAR_S, STEP, "jacobi")
+    assert_round_off_equal(got, three_car_jacobi)
+    got, _ = run_ssp.run_project(late_three_car, THREE_CAR_S, STEP, "gauss-seidel")
+    assert_round_off_equal(got, three_car_gauss_seidel)
+
+
+def test_libcosim_runs_late_reporting_carbodies_to_the_end_with_the_same_forces(late_three_car, three_car_jacobi,
+                                                                              capfd):
+    got, _ = run_ssp.run_libcosim(late_three_car, THREE_CAR_S)
+    assert_round_off_equal(got, three_car_jacobi)
+    assert np.max(got[("coupler1", "coupler.force")]) > 150e3
+    # The couplers said why their initialization ended with a warning (libcosim's log).
+    printed = capfd.readouterr()
+    text = printed.out + printed.err
+    assert "[coupler1] fmi2ExitInitializationMode: impossible geometry" in text, text
+
+
+def test_fmpy_ssp_runs_late_reporting_carbodies_as_the_jacobi_master(late_three_car, three_car_jacobi):
+    stop = 3.0
+    got, _ = run_ssp.simulate_fmpy_ssp(late_three_car, stop, STEP)
+    n = int(round(stop / STEP))
+    assert_round_off_equal(got, {k: v[:n] for k, v in three_car_jacobi.items()})
 
 
 def test_fmpy_ssp_with_the_two_work_arounds_runs_as_the_jacobi_master(three_car, three_car_jacobi):

@@ -7,7 +7,11 @@ Writes into target/ssp/:
   four Carbody sections, the 20 000 t Wagon, four couplers; 40 s);
 - `three-car.ssp`: three Carbody sections, only the head one braked (ramp 0.5-2.5 s, 5 s),
   a DFC-E100 coupler behind it and a 13A/QKX-100 coupler behind that: the trailing cars
-  push, so both couplers go into buff.
+  push, so both couplers go into buff;
+- `three-car-late-reporting.ssp`: the same train with carbodies that report x = vx = 0 until
+  their exitInitializationMode (`lateReporting` = 1), as many FMUs do: a master exits the
+  couplers' initialization with both bodies at the origin, and their first step gets the
+  bodies' states.
 
 Each package holds `SystemStructure.ssd`, the FMUs under `resources/` (the coupler FMU and
 the pythonfmu hosts of scenarios/build_hosts.py, each once) and one parameter file
@@ -290,14 +294,18 @@ def braking_train(case, coupler_fmu, hosts, t_end=40.0):
     return train.finish()
 
 
-def three_car(coupler_fmu, hosts, t_end=THREE_CAR_T_END_S):
-    train = Train("three-car", "Three locomotive sections, only the head one braked; a DFC-E100 coupler "
-                  "behind it, a 13A/QKX-100 coupler behind that", t_end)
+def three_car(coupler_fmu, hosts, t_end=THREE_CAR_T_END_S, late_reporting=False):
+    name, late = ("three-car-late-reporting", "; the carbodies report their states only after initialization") \
+        if late_reporting else ("three-car", "")
+    train = Train(name, "Three locomotive sections, only the head one braked; a DFC-E100 coupler "
+                  f"behind it, a 13A/QKX-100 coupler behind that{late}", t_end)
     spacing = cosim.slack_centred_spacing(coupler_fmu)
     for i in range(3):
         params = {**braking.host_parameters(i, t_end, spacing), **THREE_CAR_BRAKING}
         if i > 0:
             params["brakingForcePerAxle"] = 0.0
+        if late_reporting:
+            params["lateReporting"] = 1
         train.body(f"car{i + 1}", hosts["Carbody"], params)
     for k, case in enumerate(THREE_CAR_CASES):
         train.coupler(f"coupler{k + 1}", coupler_fmu, braking.coupler_parameters(braking.CASES[case]))
@@ -309,7 +317,7 @@ def build(out=OUT, coupler_fmu=None):
     coupler_fmu = cosim.require_coupler_fmu(coupler_fmu)
     hosts = build_hosts.build()
     trains = [braking_train(case, coupler_fmu, hosts) for case in braking.CASES]
-    trains.append(three_car(coupler_fmu, hosts))
+    trains += [three_car(coupler_fmu, hosts), three_car(coupler_fmu, hosts, late_reporting=True)]
     return {t.name: write_ssp(t, Path(out) / f"{t.name}.ssp") for t in trains}
 
 

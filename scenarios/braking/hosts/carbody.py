@@ -80,6 +80,7 @@ class Carbody(HostSlave):
         self.real("x0", P, 0.0, "initial longitudinal position of the reference point (carbody centre) [m]")
         self.real("v0", P, 60.0 / 3.6, "initial speed [m/s]")
         declare_parameters(self, P)
+        self.late_reporting_parameter()
 
         for end in ("front", "rear"):
             for comp, unit in (("Fx", "N"), ("Fy", "N"), ("Mz", "N m")):

@@ -33,6 +33,9 @@ class HostSlave(Fmi2Slave):
         # propagate initial values): recomputed on the first read after a set.
         self._stepping = False
         self._initial_state_stale = True
+        # A host that declares the `lateReporting` parameter (`late_reporting_parameter`) and
+        # sets it to 1 reads its outputs as 0 until exitInitializationMode.
+        self.lateReporting = 0
 
     def initial_state(self):
         """Sets the internal state and the outputs from the parameters (subclasses)."""
@@ -85,6 +88,11 @@ class HostSlave(Fmi2Slave):
         )
         self.register_variable(var, nested=False)
 
+    def late_reporting_parameter(self):
+        """Declares `lateReporting`: 1 makes the host behave like the many FMUs that compute
+        their initial state only in exitInitializationMode (outputs 0 until then)."""
+        self.integer("lateReporting", 0, "1: outputs read 0 until exitInitializationMode (late-reporting FMU)")
+
     def planar_outputs(self, what):
         """The 12 body-state outputs the coupler FMU needs (`what` names the body)."""
         units = {"x": "m", "y": "m", "yaw": "rad", "vx": "m/s", "vy": "m/s", "wz": "rad/s"}
@@ -94,10 +102,13 @@ class HostSlave(Fmi2Slave):
             self.real(name, OUTPUT, description=f"{what}: {name} (planar model: always 0)", constant=True)
 
     def get_real(self, vrs):
-        if not self._stepping:
-            self._refresh_initial_state()
         d = self.__dict__
         a = self._real_attr
+        if not self._stepping:
+            if self.lateReporting:
+                settable = self._settable
+                return [d[a[vr]] if vr in settable else 0.0 for vr in vrs]
+            self._refresh_initial_state()
         return [d[a[vr]] for vr in vrs]
 
     def set_integer(self, vrs, values):
