@@ -97,26 +97,42 @@ def test_impossible_geometry_in_step_mode_is_discard_with_the_reason_logged(unpa
     f.s.freeInstance()
 
 
-def test_libcosim_shows_the_reasons_at_warning_level(fmu_path):
-    """A coupler alone in libcosim, its initialization ended with the bodies 100 m apart
-    (a Warning), then a step into that geometry (Discard: step() is False). libcosimpy by
-    default prints every level (down to trace); a user who keeps warnings and errors, as the
-    project's scripts do, gets both reasons (libcosim logs a Discard message at debug level,
-    so the FMU sends it with status Warning). In a fresh process: the level is global."""
+def libcosim_alone(fmu_path, name, variable, value):
+    """One coupler in libcosim at warning level, `variable` given `value` as an initial value,
+    one step; in a fresh process (libcosim's log level is global, and it may abort).
+    Returns (return code, everything printed)."""
     script = textwrap.dedent(f"""
         from libcosimpy.CosimExecution import CosimExecution
         from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
         from libcosimpy.CosimSlave import CosimLocalSlave
         log_output_level(CosimLogLevel.WARNING)
         ex = CosimExecution.from_step_size(1_000_000)
-        i = ex.add_local_slave(CosimLocalSlave({str(fmu_path)!r}, "lonely"))
+        i = ex.add_local_slave(CosimLocalSlave({str(fmu_path)!r}, {name!r}))
         vr = {{v.name.decode(): v.reference for v in ex.slave_variables(i)}}
-        assert ex.real_initial_value(i, vr["b.x"], -100.0)
+        assert ex.real_initial_value(i, vr[{variable!r}], {value!r})
         print("step:", ex.step(), flush=True)
     """)
     res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
-    out = res.stdout + res.stderr
-    assert res.returncode == 0, out
+    return res.returncode, res.stdout + res.stderr
+
+
+def test_libcosim_shows_the_reasons_at_warning_level(fmu_path):
+    """A coupler alone in libcosim, its initialization ended with the bodies 100 m apart
+    (a Warning), then a step into that geometry (Discard: step() is False). libcosimpy by
+    default prints every level (down to trace); a user who keeps warnings and errors, as the
+    project's scripts do, gets both reasons (libcosim logs a Discard message at debug level,
+    so the FMU sends it with status Warning)."""
+    code, out = libcosim_alone(fmu_path, "lonely", "b.x", -100.0)
+    assert code == 0, out
     assert "step: False" in out, out
     assert "[lonely] fmi2ExitInitializationMode: impossible geometry" in out, out
     assert "[FMI status=warning, category=logStatusDiscard] [lonely] fmi2DoStep: impossible geometry" in out, out
+
+
+def test_libcosim_aborts_the_process_on_an_initialization_error(fmu_path):
+    """The pitfall the README warns of: a bad parameter is an Error at initialization, and
+    libcosim then aborts the whole process (SIGABRT), the coupler's reason printed first."""
+    code, out = libcosim_alone(fmu_path, "bad", "coupler.length", -5.0)
+    assert code == -6, (code, out)
+    assert "[bad] fmi2EnterInitializationMode: coupler.length must be > 0" in out, out
+    assert "step:" not in out, out
