@@ -68,8 +68,8 @@ impl Logger {
     /// Discards, errors and fatal errors are always logged, whatever the categories: a
     /// master never gets them without being told why. A Discard's reason goes to the logger
     /// with status Warning (its category still says Discard): libcosim logs an FMU's Discard
-    /// messages at debug level, hidden by default, and Warning is shown by default by every
-    /// master (libcosim, fmpy, OMSimulator).
+    /// messages at debug level, hidden at the warning level users set, while libcosim, fmpy
+    /// and OMSimulator all show Warning.
     pub fn log(&self, status: Status, category: Category, message: &str) {
         let always = matches!(category, Category::Discard | Category::Error | Category::Fatal);
         if always || self.enabled[category as usize] {
