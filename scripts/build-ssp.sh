@@ -12,8 +12,10 @@
 #   PYTHON=/path/to/python bash scripts/build-ssp.sh   # that interpreter, as it is
 #   an activated virtual environment ($VIRTUAL_ENV)     # its python, as it is
 #   otherwise                                           # the project's .venv (scripts/python-env.sh)
-# A Python of your own needs the packages of requirements.txt (fmpy and pythonfmu to build;
-# numpy and libcosimpy too for --run); nothing is installed into it.
+# (scripts/python-env.sh reads PYTHON as the base interpreter of the .venv it makes; here it
+# is the interpreter that runs.) A Python of your own needs the packages of requirements.txt
+# (fmpy and pythonfmu to build; numpy and libcosimpy too for --run); nothing is installed
+# into it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 run=0
