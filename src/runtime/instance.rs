@@ -196,10 +196,10 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
-    pub fn exit_initialization_mode(&mut self) -> Result<(), Error> {
-        self.now.model.exit_initialization()?;
+    pub fn exit_initialization_mode(&mut self) -> Result<Outcome, Error> {
+        let outcome = self.now.model.exit_initialization()?;
         self.now.state = State::StepComplete;
-        Ok(())
+        Ok(outcome)
     }
 
     pub fn terminate(&mut self) -> Result<(), Error> {

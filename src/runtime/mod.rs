@@ -196,7 +196,9 @@ pub trait Model: Clone {
     }
 
     fn enter_initialization(&mut self) -> Result<(), Error>;
-    fn exit_initialization(&mut self) -> Result<(), Error>;
+    /// Leaves initialization; a Warning still enters step mode (e.g. inputs that are only
+    /// provisional when initialization ends).
+    fn exit_initialization(&mut self) -> Result<Outcome, Error>;
     /// Advances over a communication step of length h > 0.
     fn step(&mut self, h: f64) -> Result<(), Error>;
 
