@@ -2,7 +2,7 @@
 //! source) become Integer parameters with min/max and their items in the description, because
 //! libcosim ignores Enumeration variables.
 
-use crate::source::{enumeration, xml_escape, Binding, Source, Var};
+use crate::source::{enumeration, xml_escape, Binding, Causality, Depends, Source, Type, Var};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
@@ -10,7 +10,7 @@ pub fn start_attr(v: &Var) -> String {
     match &v.start {
         None => String::new(),
         Some(toml::Value::Float(x)) => format!(" start=\"{x:?}\""),
-        Some(toml::Value::Integer(i)) if v.kind == "Real" => format!(" start=\"{:?}\"", *i as f64),
+        Some(toml::Value::Integer(i)) if v.kind == Type::Real => format!(" start=\"{:?}\"", *i as f64),
         Some(toml::Value::Integer(i)) => format!(" start=\"{i}\""),
         Some(toml::Value::String(s)) => format!(" start=\"{}\"", xml_escape(s)),
         Some(other) => panic!("{}: bad start {other}", v.name),
@@ -81,23 +81,24 @@ pub fn model_description(src: &Source, vars: &[Var], guid: &str) -> String {
     log_categories_and_default_experiment(&mut x, src);
     writeln!(x, "  <ModelVariables>").unwrap();
     for (i, v) in vars.iter().enumerate() {
-        let initial = match v.causality.as_str() {
-            "output" | "calculatedParameter" => " initial=\"calculated\"",
+        let initial = match v.causality {
+            Causality::Output | Causality::CalculatedParameter => " initial=\"calculated\"",
             _ => "",
         };
-        let (element, description) = match v.kind.as_str() {
-            "Enumeration" => ("Integer", choice_description(src, v)),
-            kind => (kind, v.description.clone()),
+        let (element, description) = match v.kind {
+            Type::Enumeration => ("Integer", choice_description(src, v)),
+            Type::Real => ("Real", v.description.clone()),
+            Type::String => ("String", v.description.clone()),
         };
         writeln!(x, "    <!-- index {} -->", i + 1).unwrap();
         writeln!(
             x,
             "    <ScalarVariable name=\"{}\" valueReference=\"{}\" description=\"{}\" causality=\"{}\" variability=\"{}\"{initial}>",
-            xml_escape(&v.name), v.vr, xml_escape(&description), v.causality, v.variability()
+            xml_escape(&v.name), v.vr, xml_escape(&description), v.causality.as_str(), v.variability()
         )
         .unwrap();
         let mut attrs = String::new();
-        if v.kind == "Enumeration" {
+        if v.kind == Type::Enumeration {
             write!(attrs, " min=\"1\" max=\"{}\"", enumeration(src, v).items.len()).unwrap();
         }
         if let Some(u) = &v.unit {
@@ -114,17 +115,17 @@ pub fn model_description(src: &Source, vars: &[Var], guid: &str) -> String {
     let index_of = |pred: &dyn Fn(&Var) -> bool| -> Vec<String> {
         vars.iter().enumerate().filter(|(_, v)| pred(v)).map(|(i, _)| (i + 1).to_string()).collect()
     };
-    let inputs = index_of(&|v| v.causality == "input");
-    let positions = index_of(&|v| v.is_position_input());
-    let dependencies = |v: &Var| match v.depends.as_deref() {
-        Some("inputs") => format!(" dependencies=\"{}\"", inputs.join(" ")),
-        Some("positions") => format!(" dependencies=\"{}\"", positions.join(" ")),
-        Some("none") => " dependencies=\"\"".to_string(),
-        other => panic!("{}: depends {other:?}", v.name),
+    let inputs = index_of(&|v| v.causality == Causality::Input);
+    let positions = index_of(&|v| v.is_position_input);
+    let dependencies = |v: &Var| match v.depends {
+        Some(Depends::Inputs) => format!(" dependencies=\"{}\"", inputs.join(" ")),
+        Some(Depends::Positions) => format!(" dependencies=\"{}\"", positions.join(" ")),
+        Some(Depends::None) => " dependencies=\"\"".to_string(),
+        None => panic!("{}: an output without depends", v.name),
     };
     writeln!(x, "  <ModelStructure>").unwrap();
     writeln!(x, "    <Outputs>").unwrap();
-    for (i, v) in vars.iter().enumerate().filter(|(_, v)| v.causality == "output") {
+    for (i, v) in vars.iter().enumerate().filter(|(_, v)| v.causality == Causality::Output) {
         writeln!(x, "      <Unknown index=\"{}\"{}/>", i + 1, dependencies(v)).unwrap();
     }
     writeln!(x, "    </Outputs>").unwrap();
@@ -132,9 +133,9 @@ pub fn model_description(src: &Source, vars: &[Var], guid: &str) -> String {
     // parameter depends on the parameters (no dependencies attribute: on all knowns).
     writeln!(x, "    <InitialUnknowns>").unwrap();
     for (i, v) in vars.iter().enumerate() {
-        match v.causality.as_str() {
-            "output" => writeln!(x, "      <Unknown index=\"{}\"{}/>", i + 1, dependencies(v)).unwrap(),
-            "calculatedParameter" => writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).unwrap(),
+        match v.causality {
+            Causality::Output => writeln!(x, "      <Unknown index=\"{}\"{}/>", i + 1, dependencies(v)).unwrap(),
+            Causality::CalculatedParameter => writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).unwrap(),
             _ => {}
         }
     }

@@ -8,7 +8,7 @@
 //! reference plus a fixed offset per kind; Float64 keeps its own.
 
 use crate::fmi2_xml::{log_categories_and_default_experiment, range_attrs, start_attr, unit};
-use crate::source::{guid_of, xml_escape, Source, Var};
+use crate::source::{guid_of, side_words, xml_escape, Causality, Depends, Source, Type, Var};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -21,30 +21,12 @@ const INPUT_DERIVATIVE_OFFSET: u32 = 3000;
 /// The independent variable `time`.
 const TIME_VR: u32 = 4000;
 
-/// What the skin implements, exactly (the attributes FMI 3.0 defines for co-simulation).
-const CO_SIMULATION: [(&str, &str); 13] = [
-    ("needsExecutionTool", "false"),
-    ("canBeInstantiatedOnlyOncePerProcess", "false"),
-    ("canGetAndSetFMUState", "true"),
-    ("canSerializeFMUState", "true"),
-    ("providesDirectionalDerivatives", "true"),
-    ("providesAdjointDerivatives", "false"),
-    ("providesPerElementDependencies", "false"),
-    ("canHandleVariableCommunicationStepSize", "true"),
-    ("maxOutputDerivativeOrder", "1"),
-    ("providesIntermediateUpdate", "false"),
-    ("mightReturnEarlyFromDoStep", "false"),
-    ("canReturnEarlyAfterIntermediateUpdate", "false"),
-    ("hasEventMode", "false"),
-];
-
 fn fmi3_vr(v: &Var) -> u32 {
     assert!(v.vr < ENUMERATION_OFFSET, "{}: value reference {} >= {ENUMERATION_OFFSET}", v.name, v.vr);
-    match v.kind.as_str() {
-        "Real" => v.vr,
-        "Enumeration" => ENUMERATION_OFFSET + v.vr,
-        "String" => STRING_OFFSET + v.vr,
-        other => panic!("{}: no FMI 3.0 type for {other}", v.name),
+    match v.kind {
+        Type::Real => v.vr,
+        Type::Enumeration => ENUMERATION_OFFSET + v.vr,
+        Type::String => STRING_OFFSET + v.vr,
     }
 }
 
@@ -81,7 +63,7 @@ fn float64_types(src: &Source, vars: &[Var]) -> Vec<(String, Option<String>)> {
         .filter_map(|v| v.unit.clone().map(|u| (u, v.display_unit.clone())));
     let rates = vars
         .iter()
-        .filter(|v| v.causality == "input")
+        .filter(|v| v.causality == Causality::Input)
         .filter_map(|v| v.unit.as_deref().map(|u| (rate_unit(src, u).0, None)));
     for t in declared.collect::<Vec<_>>().into_iter().chain(rates) {
         if !types.contains(&t) {
@@ -93,7 +75,7 @@ fn float64_types(src: &Source, vars: &[Var]) -> Vec<(String, Option<String>)> {
 
 fn model_description(src: &Source, vars: &[Var], token: &str) -> String {
     let m = &src.model;
-    let inputs: Vec<&Var> = vars.iter().filter(|v| v.causality == "input").collect();
+    let inputs: Vec<&Var> = vars.iter().filter(|v| v.causality == Causality::Input).collect();
     let mut x = String::new();
     writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>").unwrap();
     writeln!(
@@ -102,7 +84,7 @@ fn model_description(src: &Source, vars: &[Var], token: &str) -> String {
         xml_escape(&m.model_name), xml_escape(&m.description), xml_escape(&m.author), xml_escape(&m.version), xml_escape(&m.generation_tool)
     )
     .unwrap();
-    let capabilities: String = CO_SIMULATION.iter().map(|(k, v)| format!(" {k}=\"{v}\"")).collect();
+    let capabilities: String = src.fmi3.co_simulation.iter().map(|c| format!(" {}=\"{}\"", c.name, c.value)).collect();
     writeln!(x, "  <CoSimulation modelIdentifier=\"{}\"{capabilities}/>", xml_escape(&m.model_identifier)).unwrap();
 
     // The declared units, then the second of `time` and the units of the input derivatives.
@@ -161,7 +143,7 @@ fn model_description(src: &Source, vars: &[Var], token: &str) -> String {
             xml_escape(&v.name),
             fmi3_vr(v),
             xml_escape(&v.description),
-            v.causality
+            v.causality.as_str()
         );
         let declared_type = match (&v.declared_type, &v.unit) {
             (Some(t), _) => Some(t.clone()),
@@ -171,10 +153,10 @@ fn model_description(src: &Source, vars: &[Var], token: &str) -> String {
         if let Some(t) = declared_type {
             write!(attrs, " declaredType=\"{}\"", xml_escape(&t)).unwrap();
         }
-        match v.kind.as_str() {
-            "Real" => writeln!(x, "    <Float64 {attrs}{}{}/>", range_attrs(v), start_attr(v)).unwrap(),
-            "Enumeration" => writeln!(x, "    <Enumeration {attrs}{}/>", start_attr(v)).unwrap(),
-            _ => {
+        match v.kind {
+            Type::Real => writeln!(x, "    <Float64 {attrs}{}{}/>", range_attrs(v), start_attr(v)).unwrap(),
+            Type::Enumeration => writeln!(x, "    <Enumeration {attrs}{}/>", start_attr(v)).unwrap(),
+            Type::String => {
                 let start = match &v.start {
                     Some(toml::Value::String(s)) => s.clone(),
                     other => panic!("{}: bad String start {other:?}", v.name),
@@ -205,19 +187,19 @@ fn model_description(src: &Source, vars: &[Var], token: &str) -> String {
     writeln!(x, "  </ModelVariables>").unwrap();
 
     let input_vrs: Vec<String> = inputs.iter().map(|v| v.vr.to_string()).collect();
-    let position_vrs: Vec<String> = inputs.iter().filter(|v| v.is_position_input()).map(|v| v.vr.to_string()).collect();
+    let position_vrs: Vec<String> = inputs.iter().filter(|v| v.is_position_input).map(|v| v.vr.to_string()).collect();
     writeln!(x, "  <ModelStructure>").unwrap();
-    for v in vars.iter().filter(|v| v.causality == "output") {
-        let deps = match v.depends.as_deref() {
-            Some("inputs") => input_vrs.join(" "),
-            Some("positions") => position_vrs.join(" "),
-            Some("none") => String::new(),
-            other => panic!("{}: depends {other:?}", v.name),
+    for v in vars.iter().filter(|v| v.causality == Causality::Output) {
+        let deps = match v.depends {
+            Some(Depends::Inputs) => input_vrs.join(" "),
+            Some(Depends::Positions) => position_vrs.join(" "),
+            Some(Depends::None) => String::new(),
+            None => panic!("{}: an output without depends", v.name),
         };
         writeln!(x, "    <Output valueReference=\"{}\" dependencies=\"{deps}\"/>", fmi3_vr(v)).unwrap();
     }
     // Without `dependencies` an initial unknown depends on every known (inputs and parameters).
-    for v in vars.iter().filter(|v| v.causality == "output" || v.causality == "calculatedParameter") {
+    for v in vars.iter().filter(|v| matches!(v.causality, Causality::Output | Causality::CalculatedParameter)) {
         writeln!(x, "    <InitialUnknown valueReference=\"{}\"/>", fmi3_vr(v)).unwrap();
     }
     writeln!(x, "  </ModelStructure>").unwrap();
@@ -225,35 +207,33 @@ fn model_description(src: &Source, vars: &[Var], token: &str) -> String {
     x
 }
 
-/// One terminal per carbody: its motion inputs and the loads on it.
-fn terminals_and_icons(vars: &[Var]) -> String {
+/// One terminal per carbody, its members as variables.toml lists them.
+fn terminals_and_icons(src: &Source, vars: &[Var]) -> String {
+    let t = &src.fmi3.terminal;
     let mut x = String::new();
     writeln!(x, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>").unwrap();
     writeln!(x, "<fmiTerminalsAndIcons fmiVersion=\"3.0\">").unwrap();
     writeln!(x, "  <Terminals>").unwrap();
-    for (body, which) in [("a", "front carbody a"), ("b", "rear carbody b")] {
+    for side in 0..2 {
+        let (b, which) = side_words(side);
         writeln!(
             x,
-            "    <Terminal name=\"{body}\" matchingRule=\"bus\" terminalKind=\"CouplerDraftGear.CarbodyPort\" description=\"The {which}: its rigid-body motion in, the coupler loads on it out\">"
+            "    <Terminal name=\"{}\" matchingRule=\"bus\" terminalKind=\"{}\" description=\"{}\">",
+            xml_escape(&t.name.replace("{B}", b)),
+            xml_escape(&t.kind),
+            xml_escape(&t.description.replace("{which}", which))
         )
         .unwrap();
-        let prefix = format!("{body}.");
-        for v in vars.iter().filter(|v| v.kind == "Real") {
-            let member = match v.name.strip_prefix(&prefix) {
-                Some(member) => member,
-                None => continue,
-            };
-            // The loads are the force and moment components (Fx .. Mz).
-            let load = member.len() == 2 && (member.starts_with('F') || member.starts_with('M'));
-            if v.causality == "input" || (v.causality == "output" && load) {
-                writeln!(
-                    x,
-                    "      <TerminalMemberVariable variableName=\"{}\" memberName=\"{}\" variableKind=\"signal\"/>",
-                    xml_escape(&v.name),
-                    xml_escape(member)
-                )
-                .unwrap();
-            }
+        for member in &t.members {
+            let name = format!("{b}.{member}");
+            assert!(vars.iter().any(|v| v.name == name), "terminal member {member}: no variable {name}");
+            writeln!(
+                x,
+                "      <TerminalMemberVariable variableName=\"{}\" memberName=\"{}\" variableKind=\"signal\"/>",
+                xml_escape(&name),
+                xml_escape(member)
+            )
+            .unwrap();
         }
         writeln!(x, "    </Terminal>").unwrap();
     }
@@ -262,11 +242,23 @@ fn terminals_and_icons(vars: &[Var]) -> String {
     x
 }
 
+/// `providesAdjointDerivatives` -> `PROVIDES_ADJOINT_DERIVATIVES`.
+fn upper_snake(name: &str) -> String {
+    let mut r = String::new();
+    for c in name.chars() {
+        if c.is_ascii_uppercase() && !r.is_empty() {
+            r.push('_');
+        }
+        r.push(c.to_ascii_uppercase());
+    }
+    r
+}
+
 pub fn generate(src: &Source, vars: &[Var], out: &Path) {
     let placeholder = "{00000000-0000-0000-0000-000000000000}";
     let token = guid_of(&model_description(src, vars, placeholder));
     let xml = model_description(src, vars, &token);
-    let terminals = terminals_and_icons(vars);
+    let terminals = terminals_and_icons(src, vars);
     let dir = out.join("fmi3");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("modelDescription.xml"), &xml).unwrap();
@@ -281,6 +273,13 @@ pub fn generate(src: &Source, vars: &[Var], out: &Path) {
         ("TIME_VR", TIME_VR),
     ] {
         writeln!(r, "pub const {name}: u32 = {value};").unwrap();
+    }
+    for c in &src.fmi3.co_simulation {
+        if let Some(reason) = &c.refusal {
+            writeln!(r, "/// Why the functions of `{}` are refused.", c.name).unwrap();
+            let text = format!("{} = {}: {reason}", c.name, c.value);
+            writeln!(r, "pub const {}_REFUSAL: &str = {text:?};", upper_snake(&c.name)).unwrap();
+        }
     }
     writeln!(r, "pub const MODEL_DESCRIPTION_XML: &str = {xml:?};").unwrap();
     writeln!(r, "pub const TERMINALS_AND_ICONS_XML: &str = {terminals:?};").unwrap();

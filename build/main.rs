@@ -5,11 +5,17 @@
 //! - `$OUT_DIR/modelDescription.xml`: the FMI 2.0 model description, embedded in the
 //!   library and written into the .fmu by the packaging tool.
 //!
+//! - `$OUT_DIR/choices.rs` and `$OUT_DIR/choices.h`: the choices as Rust enums and C codes.
+//!
+//! The environment variable `VARIABLES_TOML` names another source file (the test that
+//! reorders a choice's items builds a copy of the crate with it).
+//!
 //! One module per product: `source` parses and expands the file, `fmi2_xml` and
 //! `rust_tables` generate from the expanded variables, and `fmi3` the FMI 3.0 description
 //! and terminals (`$OUT_DIR/fmi3/`, `$OUT_DIR/fmi3.rs`). The GUID is a hash of the FMI 2.0 description, so any change to the interface
 //! changes it.
 
+mod choices;
 mod fmi2_xml;
 mod fmi3;
 mod rust_tables;
@@ -18,10 +24,11 @@ mod source;
 use std::path::PathBuf;
 
 fn main() {
-    let path = "modelDescription/variables.toml";
+    println!("cargo:rerun-if-env-changed=VARIABLES_TOML");
+    let path = std::env::var("VARIABLES_TOML").unwrap_or_else(|_| "modelDescription/variables.toml".into());
     println!("cargo:rerun-if-changed={path}");
     println!("cargo:rerun-if-changed=build");
-    let text = std::fs::read_to_string(path).expect("read modelDescription/variables.toml");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {path}: {e}"));
     let src: source::Source = toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
     let vars = source::expand(&src);
     source::validate(&src, &vars);
@@ -31,5 +38,7 @@ fn main() {
     std::fs::write(out.join("modelDescription.xml"), fmi2_xml::model_description(&src, &vars, &guid)).unwrap();
     std::fs::write(out.join("variables.rs"), rust_tables::variables(&src, &vars, &guid)).unwrap();
     std::fs::write(out.join("bindings.rs"), rust_tables::bindings(&vars)).unwrap();
+    std::fs::write(out.join("choices.rs"), choices::rust(&src, &vars)).unwrap();
+    std::fs::write(out.join("choices.h"), choices::c_header(&src)).unwrap();
     fmi3::generate(&src, &vars, &out);
 }

@@ -7,6 +7,7 @@ use std::collections::{BTreeMap, HashSet};
 #[derive(Deserialize)]
 pub struct Source {
     pub model: Model,
+    pub fmi3: Fmi3,
     pub unit: Vec<Unit>,
     pub enumeration: Vec<Enumeration>,
     #[serde(default)]
@@ -28,6 +29,39 @@ pub struct Model {
     pub log_categories: Vec<[String; 2]>,
 }
 
+/// What only the FMI 3.0 description has.
+#[derive(Deserialize)]
+#[serde(rename_all = "camelCase", deny_unknown_fields)]
+pub struct Fmi3 {
+    pub co_simulation: Vec<Capability>,
+    pub terminal: Terminal,
+}
+
+/// A co-simulation attribute and its value; `refusal`: why the skin refuses the functions
+/// of a capability it does not provide.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Capability {
+    pub name: String,
+    pub value: String,
+    pub refusal: Option<String>,
+}
+
+/// The terminal of each side: its members are the variables `{B}.<member>`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Terminal {
+    pub name: String,
+    pub kind: String,
+    pub description: String,
+    pub members: Vec<String>,
+}
+
+/// What `{B}` and `{which}` stand for on side 0 (a) and 1 (b).
+pub fn side_words(side: usize) -> (&'static str, &'static str) {
+    [("a", "front carbody a"), ("b", "rear carbody b")][side]
+}
+
 #[derive(Deserialize)]
 pub struct Unit {
     pub name: String,
@@ -40,7 +74,68 @@ pub struct Unit {
 pub struct Enumeration {
     pub name: String,
     pub description: String,
+    /// (name, description); item k (from 0) has the code k + 1.
     pub items: Vec<[String; 2]>,
+}
+
+impl Enumeration {
+    /// The code of an item (1-based, as the model description declares it).
+    pub fn code(&self, item: &str) -> Option<i64> {
+        self.items.iter().position(|[name, _]| name == item).map(|k| k as i64 + 1)
+    }
+}
+
+/// The type of a variable as variables.toml writes it (FMI 2.0 names; a choice is an
+/// Enumeration, written as an FMI 2.0 Integer).
+#[derive(Deserialize, Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Type {
+    Real,
+    Enumeration,
+    String,
+}
+
+/// The causality of a variable (a preset's value in effect becomes a calculatedParameter).
+#[derive(Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "camelCase")]
+pub enum Causality {
+    Input,
+    Output,
+    Parameter,
+    CalculatedParameter,
+}
+
+impl Causality {
+    /// As the model description writes it (FMI 2.0 and 3.0 alike).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Parameter => "parameter",
+            Causality::CalculatedParameter => "calculatedParameter",
+        }
+    }
+
+    /// The variant name of the generated `variables::Causality`.
+    pub fn rust_name(self) -> &'static str {
+        match self {
+            Causality::Input => "Input",
+            Causality::Output => "Output",
+            Causality::Parameter => "Parameter",
+            Causality::CalculatedParameter => "CalculatedParameter",
+        }
+    }
+}
+
+/// What an output depends on.
+#[derive(Deserialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "camelCase")]
+pub enum Depends {
+    /// Every input.
+    Inputs,
+    /// The position and attitude inputs.
+    Positions,
+    /// No input (a state-like output).
+    None,
 }
 
 #[derive(Deserialize, Clone)]
@@ -87,8 +182,8 @@ enum Binds {
 struct Entry {
     name: String,
     #[serde(rename = "type")]
-    kind: String,
-    causality: String,
+    kind: Type,
+    causality: Causality,
     vr: OneOrTwo<u32>,
     override_vr: Option<OneOrTwo<u32>>,
     start: Option<OneOrTwo<toml::Value>>,
@@ -97,7 +192,7 @@ struct Entry {
     display_unit: Option<String>,
     #[serde(rename = "declaredType")]
     declared_type: Option<String>,
-    depends: Option<String>,
+    depends: Option<Depends>,
     range: Option<String>,
     binds: Binds,
     description: String,
@@ -144,34 +239,30 @@ pub enum Binding {
 pub struct Var {
     pub name: String,
     pub ident: String,
-    /// Real, Enumeration or String.
-    pub kind: String,
-    /// input, output, parameter or calculatedParameter.
-    pub causality: String,
+    pub kind: Type,
+    pub causality: Causality,
     pub vr: u32,
     pub start: Option<toml::Value>,
     pub unit: Option<String>,
     pub display_unit: Option<String>,
     pub declared_type: Option<String>,
-    /// Outputs: "inputs", "positions" or "none".
-    pub depends: Option<String>,
+    /// Outputs only.
+    pub depends: Option<Depends>,
     pub range: Option<Range>,
     pub binding: Binding,
     pub description: String,
+    /// An input without a time dimension in its unit: a position or attitude (what the
+    /// outputs that depend on "positions" depend on).
+    pub is_position_input: bool,
 }
 
 impl Var {
     pub fn variability(&self) -> &'static str {
-        match (self.causality.as_str(), self.kind.as_str()) {
-            ("parameter", _) | ("calculatedParameter", _) => "fixed",
-            (_, "Real") => "continuous",
+        match (self.causality, self.kind) {
+            (Causality::Parameter | Causality::CalculatedParameter, _) => "fixed",
+            (_, Type::Real) => "continuous",
             _ => "discrete",
         }
-    }
-
-    /// An input that is a position or attitude (its outputs' "positions" dependencies).
-    pub fn is_position_input(&self) -> bool {
-        matches!(self.binding, Binding::Input(k) if k % 12 < 6)
     }
 }
 
@@ -207,18 +298,22 @@ fn parse_range(name: &str, text: &str) -> Range {
 /// Inputs and outputs first (a then b), then parameters, in file order; every sided entry
 /// expands to a.* and b.*, a preset entry to its calculatedParameter and its override.
 pub fn expand(src: &Source) -> Vec<Var> {
+    // Side b's inputs follow side a's: input k of side s is s * body_inputs + k.
+    let body_inputs = src.side.iter().filter(|e| matches!(e.binds, Binds::Input(_))).count();
+    let timeless = |unit: &Option<String>| match unit {
+        Some(u) => src.unit.iter().find(|d| &d.name == u).map_or(false, |d| !d.base.contains_key("s")),
+        None => false,
+    };
     let make = |e: &Entry, side: Option<usize>| {
         let s = side.unwrap_or(0);
-        let b = ["a", "b"][s];
-        let which = match side {
-            Some(0) => "front carbody a",
-            Some(_) => "rear carbody b",
-            None => "",
+        let (b, which) = match side {
+            Some(side) => side_words(side),
+            None => ("a", ""),
         };
         let name = e.name.replace("{B}", b);
         let subst = |x: &str| x.replace("{side}", &s.to_string());
         let binding = match &e.binds {
-            Binds::Input(k) => Binding::Input(12 * s + k),
+            Binds::Input(k) => Binding::Input(body_inputs * s + k),
             Binds::Loads(f) => Binding::Loads(subst(f)),
             Binds::State { field, rate } => Binding::State { field: subst(field), rate: subst(rate) },
             Binds::Param(f) => Binding::Param(subst(f)),
@@ -228,18 +323,30 @@ pub fn expand(src: &Source) -> Vec<Var> {
             Binds::Choice {} => Binding::Choice,
         };
         let calculated = matches!(e.binds, Binds::Preset(_));
+        let start = e.start.as_ref().map(|v| v.pick(s)).map(|v| match (e.kind, v) {
+            // A choice starts at an item named in variables.toml: its code follows the item order.
+            (Type::Enumeration, toml::Value::String(item)) => {
+                let t = e.declared_type.as_deref().unwrap_or_else(|| panic!("{}: needs declaredType", e.name));
+                let en = src.enumeration.iter().find(|x| x.name == t).unwrap_or_else(|| panic!("{}: type {t}", e.name));
+                let code = en.code(&item).unwrap_or_else(|| panic!("{}: start `{item}` is not an item of {t}", e.name));
+                toml::Value::Integer(code)
+            }
+            (Type::Enumeration, other) => panic!("{}: a choice starts at an item name, not {other}", e.name),
+            (_, v) => v,
+        });
         let var = Var {
             ident: ident(&name),
             name,
-            kind: e.kind.clone(),
-            causality: if calculated { "calculatedParameter".into() } else { e.causality.clone() },
+            kind: e.kind,
+            causality: if calculated { Causality::CalculatedParameter } else { e.causality },
             vr: e.vr.pick(s),
-            start: e.start.as_ref().map(|v| v.pick(s)),
+            start,
             unit: e.unit.clone(),
             display_unit: e.display_unit.clone(),
             declared_type: e.declared_type.clone(),
             depends: e.depends.clone(),
             range: e.range.as_ref().map(|r| parse_range(&e.name, r)),
+            is_position_input: matches!(binding, Binding::Input(_)) && timeless(&e.unit),
             binding,
             description: e.description.replace("{which}", which).replace("{B}", b),
         };
@@ -255,8 +362,8 @@ pub fn expand(src: &Source) -> Vec<Var> {
                         var.name
                     ),
                     name,
-                    kind: "Real".into(),
-                    causality: "parameter".into(),
+                    kind: Type::Real,
+                    causality: Causality::Parameter,
                     vr: vr.pick(s),
                     start: Some(toml::Value::Float(-1.0)),
                     unit: var.unit.clone(),
@@ -265,6 +372,7 @@ pub fn expand(src: &Source) -> Vec<Var> {
                     depends: None,
                     range: var.range,
                     binding: Binding::Override { side: s, field: field.clone() },
+                    is_position_input: false,
                 })
             }
             _ => None,
@@ -273,9 +381,9 @@ pub fn expand(src: &Source) -> Vec<Var> {
     };
     let mut vars = Vec::new();
     let mut overrides = Vec::new();
-    for phase in [&["input", "output"][..], &["parameter"][..]] {
+    for phase in [&[Causality::Input, Causality::Output][..], &[Causality::Parameter][..]] {
         for (entries, sided) in [(&src.side, true), (&src.variable, false)] {
-            for e in entries.iter().filter(|e| phase.contains(&e.causality.as_str())) {
+            for e in entries.iter().filter(|e| phase.contains(&e.causality)) {
                 let sides: &[Option<usize>] = if sided { &[Some(0), Some(1)] } else { &[None] };
                 for &side in sides {
                     let (var, o) = make(e, side);
@@ -298,40 +406,34 @@ pub fn validate(src: &Source, vars: &[Var]) {
     let units: HashSet<&str> = src.unit.iter().map(|u| u.name.as_str()).collect();
     for v in vars {
         assert!(names.insert(v.name.clone()), "duplicate variable name {}", v.name);
-        let base_type = if v.kind == "Enumeration" { "Integer" } else { v.kind.as_str() };
-        assert!(
-            vrs.insert((base_type.to_string(), v.vr)),
-            "duplicate {base_type} value reference {} ({})",
-            v.vr,
-            v.name
-        );
-        assert!(["Real", "Enumeration", "String"].contains(&v.kind.as_str()), "{}: type {}", v.name, v.kind);
+        assert!(vrs.insert((v.kind, v.vr)), "duplicate {:?} value reference {} ({})", v.kind, v.vr, v.name);
         if let Some(u) = &v.unit {
             assert!(units.contains(u.as_str()), "{}: unit {u} not declared", v.name);
         }
-        let ok = match (&v.binding, v.causality.as_str(), v.kind.as_str()) {
-            (Binding::Input(k), "input", "Real") => inputs.insert(*k),
-            (Binding::Loads(_) | Binding::State { .. }, "output", "Real") => true,
-            (Binding::Param(_) | Binding::Override { .. } | Binding::System { .. }, "parameter", "Real") => true,
-            (Binding::Effective { .. }, "calculatedParameter", "Real") => true,
-            (Binding::SystemFile, "parameter", "String") => true,
-            (Binding::Choice, "parameter", "Enumeration") => true,
+        use {Causality as C, Type as T};
+        let ok = match (&v.binding, v.causality, v.kind) {
+            (Binding::Input(k), C::Input, T::Real) => inputs.insert(*k),
+            (Binding::Loads(_) | Binding::State { .. }, C::Output, T::Real) => true,
+            (Binding::Param(_) | Binding::Override { .. } | Binding::System { .. }, C::Parameter, T::Real) => true,
+            (Binding::Effective { .. }, C::CalculatedParameter, T::Real) => true,
+            (Binding::SystemFile, C::Parameter, T::String) => true,
+            (Binding::Choice, C::Parameter, T::Enumeration) => true,
             _ => false,
         };
         assert!(
             ok,
-            "{}: binding does not fit causality {} and type {} (or an input index twice)",
+            "{}: binding does not fit causality {:?} and type {:?} (or an input index twice)",
             v.name, v.causality, v.kind
         );
-        match v.causality.as_str() {
-            "output" => {
+        match v.causality {
+            C::Output => {
                 assert!(v.start.is_none(), "{}: outputs are calculated, no start", v.name);
                 assert!(v.depends.is_some(), "{}: output needs depends", v.name)
             }
-            "calculatedParameter" => assert!(v.start.is_none(), "{}: calculated, no start", v.name),
+            C::CalculatedParameter => assert!(v.start.is_none(), "{}: calculated, no start", v.name),
             _ => assert!(v.start.is_some(), "{}: needs a start value", v.name),
         }
-        if v.kind == "Enumeration" {
+        if v.kind == T::Enumeration {
             let t = v.declared_type.as_deref().expect("enumeration needs declaredType");
             assert!(src.enumeration.iter().any(|e| e.name == t), "{}: unknown type {t}", v.name);
         }

@@ -8,11 +8,22 @@
 //! - `fmi2`, `fmi3`: the FMI 2.0 and FMI 3.0 C skins over the runtime (with `runtime` the only
 //!   unsafe code). Each FMU binary exports one of them (features `fmi2`, the default, and
 //!   `fmi3`);
-//! - `variables`: the variable table generated from modelDescription/variables.toml.
+//! - `variables`: the variable table generated from modelDescription/variables.toml;
+//! - `choices`: its enumerations as Rust enums (the physics laws are these).
 #![deny(unsafe_op_in_unsafe_fn)]
 // `!(x <= limit)` is the NaN-refusing check of inputs and parameters, on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod choices {
+    //! The choices of the model description (its enumerations), generated from
+    //! modelDescription/variables.toml: one enum per choice, its items in code order. The
+    //! physics laws are these enums (`physics` re-exports them).
+
+    include!(concat!(env!("OUT_DIR"), "/choices.rs"));
+
+    /// The codes of the choices as a C header (`<CHOICE>_<ITEM>`), for C masters.
+    pub const C_HEADER: &str = include_str!(concat!(env!("OUT_DIR"), "/choices.h"));
+}
 pub mod coupler;
 pub mod fmi2;
 pub mod fmi3;

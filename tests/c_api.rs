@@ -3,6 +3,7 @@
 mod common;
 
 use common::*;
+use coupler_draft_gear::choices::SystemKind;
 use coupler_draft_gear::fmi2::exports::*;
 use coupler_draft_gear::fmi2::types::Fmi2Status;
 use coupler_draft_gear::physics::*;
@@ -70,13 +71,15 @@ fn inputs_of(a: &BodyState, b: &BodyState) -> Vec<f64> {
     v
 }
 
-fn run_against_core(systems: [i32; 2], names: [&str; 2], friction_as_printed: bool) {
+fn run_against_core(systems: [SystemKind; 2], friction_as_printed: bool) {
+    let names = systems.map(SystemKind::name);
     let fmu = Fmu::initialized("core-check", |f| {
-        assert_eq!(f.set_integer(Integer::ASystem, systems[0]), Fmi2Status::Ok);
-        assert_eq!(f.set_integer(Integer::BSystem, systems[1]), Fmi2Status::Ok);
+        assert_eq!(f.set_integer(Integer::ASystem, systems[0].code()), Fmi2Status::Ok);
+        assert_eq!(f.set_integer(Integer::BSystem, systems[1].code()), Fmi2Status::Ok);
         if friction_as_printed {
-            assert_eq!(f.set_integer(Integer::AFrictionModel, 2), Fmi2Status::Ok);
-            assert_eq!(f.set_integer(Integer::BFrictionModel, 2), Fmi2Status::Ok);
+            let as_printed = FrictionModel::AsPrinted.code();
+            assert_eq!(f.set_integer(Integer::AFrictionModel, as_printed), Fmi2Status::Ok);
+            assert_eq!(f.set_integer(Integer::BFrictionModel, as_printed), Fmi2Status::Ok);
         }
         let (a, b) = motion(0.0);
         assert_eq!(f.set_reals(&INPUTS, &inputs_of(&a, &b)), Fmi2Status::Ok);
@@ -124,19 +127,19 @@ fn run_against_core(systems: [i32; 2], names: [&str; 2], friction_as_printed: bo
 
 #[test]
 fn outputs_equal_the_core_for_dfc() {
-    run_against_core([1, 1], ["DFC_E100", "DFC_E100"], false);
+    run_against_core([SystemKind::DFC_E100, SystemKind::DFC_E100], false);
 }
 
 #[test]
 fn outputs_equal_the_core_for_13a_both_friction_laws() {
-    run_against_core([2, 2], ["QKX100_13A", "QKX100_13A"], false);
-    run_against_core([2, 2], ["QKX100_13A", "QKX100_13A"], true);
+    run_against_core([SystemKind::QKX100_13A, SystemKind::QKX100_13A], false);
+    run_against_core([SystemKind::QKX100_13A, SystemKind::QKX100_13A], true);
 }
 
 #[test]
 fn outputs_equal_the_core_for_mixed_and_rigid_sides() {
-    run_against_core([1, 2], ["DFC_E100", "QKX100_13A"], false);
-    run_against_core([2, 3], ["QKX100_13A", "Rigid"], false);
+    run_against_core([SystemKind::DFC_E100, SystemKind::QKX100_13A], false);
+    run_against_core([SystemKind::QKX100_13A, SystemKind::Rigid], false);
 }
 
 #[test]
@@ -177,9 +180,9 @@ fn full_life_cycle() {
 fn preset_values_follow_the_system_unless_overridden() {
     let fmu = Fmu::new("presets");
     let deg = |x: f64| x.to_degrees();
-    assert_eq!(fmu.set_integer(Integer::ASystem, 2), Fmi2Status::Ok);
+    assert_eq!(fmu.set_integer(Integer::ASystem, SystemKind::QKX100_13A.code()), Fmi2Status::Ok);
     assert_eq!(fmu.set_real(Real::BOverrideFreeAngle, 5f64.to_radians()), Fmi2Status::Ok);
-    assert_eq!(fmu.set_integer(Integer::BSystem, 2), Fmi2Status::Ok);
+    assert_eq!(fmu.set_integer(Integer::BSystem, SystemKind::QKX100_13A.code()), Fmi2Status::Ok);
     unsafe { fmi2EnterInitializationMode(fmu.c) };
     // The value in effect: the 13A preset's 9 deg (its JSON file) on a, the override on b.
     assert!((deg(fmu.get_real(Real::AFreeAngle)) - 9.0).abs() < 1e-12, "13A preset's free angle");

@@ -10,6 +10,7 @@ mod common;
 use common::fmi3::{capture, der_vr, enum_vr, f64_vr, resource_path, Fmu3, Sink};
 use common::skin::{check_call_order, run, serialized, Call};
 use common::{outputs, Fmu, Skin, INPUTS};
+use coupler_draft_gear::choices::SystemKind;
 use coupler_draft_gear::fmi2::exports as fmi2;
 use coupler_draft_gear::fmi2::types::Fmi2Status;
 use coupler_draft_gear::fmi3::exports::*;
@@ -391,8 +392,8 @@ fn value_references_follow_the_fmi3_layout_and_unknown_ones_are_refused() {
 #[test]
 fn enumerations_are_int64_with_their_range_checked() {
     let fmu = Fmu3::new("enums");
-    assert_eq!(fmu.set_enum(Integer::BSystem, 2), Fmi3Status::Ok);
-    for bad in [0, 4, -1, i64::from(i32::MAX) + 1, i64::MIN] {
+    assert_eq!(fmu.set_enum(Integer::BSystem, SystemKind::QKX100_13A.code().into()), Fmi3Status::Ok);
+    for bad in [0, SystemKind::ALL.len() as i64 + 1, -1, i64::from(i32::MAX) + 1, i64::MIN] {
         assert_eq!(fmu.set_enum(Integer::ASystem, bad), Fmi3Status::Error, "{bad}");
         assert!(
             fmu.last_message().contains("a.system") && fmu.last_message().contains("QKX100_13A"),
@@ -425,14 +426,14 @@ fn a_system_file_uri_refused_names_no_fmi2_argument() {
 
 #[test]
 fn outputs_equal_the_fmi2_skin_bit_for_bit() {
-    for systems in [[1, 1], [2, 2], [1, 2], [2, 3]] {
+    for systems in [[SystemKind::DFC_E100, SystemKind::DFC_E100], [SystemKind::QKX100_13A, SystemKind::QKX100_13A], [SystemKind::DFC_E100, SystemKind::QKX100_13A], [SystemKind::QKX100_13A, SystemKind::Rigid]] {
         let fmu3 = Fmu3::initialized("three", |f| {
-            assert_eq!(f.set_enum(Integer::ASystem, systems[0]), Fmi3Status::Ok);
-            assert_eq!(f.set_enum(Integer::BSystem, systems[1]), Fmi3Status::Ok);
+            assert_eq!(f.set_enum(Integer::ASystem, systems[0].code().into()), Fmi3Status::Ok);
+            assert_eq!(f.set_enum(Integer::BSystem, systems[1].code().into()), Fmi3Status::Ok);
         });
         let fmu2 = Fmu::initialized("two", |f| {
-            f.set_integer(Integer::ASystem, systems[0] as i32);
-            f.set_integer(Integer::BSystem, systems[1] as i32);
+            f.set_integer(Integer::ASystem, systems[0].code());
+            f.set_integer(Integer::BSystem, systems[1].code());
         });
         let (three, two) = (run(&fmu3, 0.0, 2000), run(&fmu2, 0.0, 2000));
         assert_eq!(three.len(), two.len());
@@ -469,12 +470,12 @@ fn input_derivatives_extrapolate_like_fmi2_set_real_input_derivatives() {
 fn directional_and_output_derivatives_equal_the_fmi2_skin() {
     let setup_inputs = [(Real::BX, -17.312 + 0.03), (Real::BVx, 0.02), (Real::BYaw, 0.002), (Real::BWz, 0.001)];
     let fmu3 = Fmu3::initialized("jac3", |f| {
-        f.set_enum(Integer::ASystem, 2);
-        f.set_enum(Integer::BSystem, 2);
+        f.set_enum(Integer::ASystem, SystemKind::QKX100_13A.code().into());
+        f.set_enum(Integer::BSystem, SystemKind::QKX100_13A.code().into());
     });
     let fmu2 = Fmu::initialized("jac2", |f| {
-        f.set_integer(Integer::ASystem, 2);
-        f.set_integer(Integer::BSystem, 2);
+        f.set_integer(Integer::ASystem, SystemKind::QKX100_13A.code());
+        f.set_integer(Integer::BSystem, SystemKind::QKX100_13A.code());
     });
     for (v, x) in setup_inputs {
         fmu3.set_reals(&[v], &[x]);

@@ -7,6 +7,7 @@ mod common;
 
 use common::skin::{check_call_order, qkx, serialized, Call};
 use common::*;
+use coupler_draft_gear::choices::SystemKind;
 use coupler_draft_gear::fmi2::exports::*;
 use coupler_draft_gear::fmi2::types::*;
 use coupler_draft_gear::physics::test_rng::Rng;
@@ -438,7 +439,7 @@ fn directional_derivatives_match_finite_differences() {
     let in_vrs: Vec<u32> = INPUTS.iter().map(|v| v.info().vr).collect();
     let mut worst: f64 = 0.0;
     let mut checked = 0;
-    for (systems, x0) in [([1, 1], 0.045), ([2, 2], 0.035), ([1, 2], -0.03)] {
+    for (systems, x0) in [([SystemKind::DFC_E100, SystemKind::DFC_E100], 0.045), ([SystemKind::QKX100_13A, SystemKind::QKX100_13A], 0.035), ([SystemKind::DFC_E100, SystemKind::QKX100_13A], -0.03)] {
         for _ in 0..12 {
             // Buff or draft well inside a table segment, rates inside the band, small angles,
             // a little roll and pitch: away from every kink.
@@ -458,8 +459,8 @@ fn directional_derivatives_match_finite_differences() {
             // A fresh instance per sample: initialized at u, the stick-slip pairs hold s = 0,
             // away from their limits.
             let fmu = Fmu::initialized("jacobian", |f| {
-                f.set_integer(Integer::ASystem, systems[0]);
-                f.set_integer(Integer::BSystem, systems[1]);
+                f.set_integer(Integer::ASystem, systems[0].code());
+                f.set_integer(Integer::BSystem, systems[1].code());
                 assert_eq!(f.set_reals(&INPUTS, &u), Fmi2Status::Ok);
             });
             // Skip samples with a table breakpoint of the gear within the stencil: the

@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use coupler_draft_gear::choices::SystemKind;
 use coupler_draft_gear::fmi2::exports::*;
 use coupler_draft_gear::fmi2::types::*;
 use coupler_draft_gear::physics::*;
@@ -19,8 +20,8 @@ fn offset_m(t: f64) -> f64 {
 }
 
 fn friction_setup(f: &Fmu) {
-    assert_eq!(f.set_integer(Integer::CouplerDraftGearModel, 2), Fmi2Status::Ok);
-    assert_eq!(f.set_integer(Integer::BSystem, 2), Fmi2Status::Ok);
+    assert_eq!(f.set_integer(Integer::CouplerDraftGearModel, DraftGearModel::Friction.code()), Fmi2Status::Ok);
+    assert_eq!(f.set_integer(Integer::BSystem, SystemKind::QKX100_13A.code()), Fmi2Status::Ok);
     assert_eq!(f.set_real(Real::AGearStickStiffness, 2e9), Fmi2Status::Ok);
     assert_eq!(f.set_real(Real::BGearStickStiffness, 1.5e9), Fmi2Status::Ok);
 }
@@ -113,11 +114,11 @@ fn bad_friction_parameters_are_refused_with_a_reason() {
     let fmu = Fmu::new("friction-params");
     assert_eq!(fmu.set_real(Real::AGearStickStiffness, 0.0), Fmi2Status::Error);
     assert!(fmu.last_message().contains("a.gearStickStiffness"), "{}", fmu.last_message());
-    assert_eq!(fmu.set_integer(Integer::CouplerDraftGearModel, 3), Fmi2Status::Error);
+    assert_eq!(fmu.set_integer(Integer::CouplerDraftGearModel, DraftGearModel::ALL.len() as i32 + 1), Fmi2Status::Error);
     assert!(fmu.last_message().contains("VelocityBand"), "{}", fmu.last_message());
     // A stick line flatter than the preload ramps: refused when the connection is built.
     assert_eq!(unsafe { fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0) }, Fmi2Status::Ok);
-    assert_eq!(fmu.set_integer(Integer::CouplerDraftGearModel, 2), Fmi2Status::Ok);
+    assert_eq!(fmu.set_integer(Integer::CouplerDraftGearModel, DraftGearModel::Friction.code()), Fmi2Status::Ok);
     assert_eq!(fmu.set_real(Real::AGearStickStiffness, 1e8), Fmi2Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(fmu.c) }, Fmi2Status::Error);
     assert!(fmu.last_message().contains("preloadRampStiffness"), "{}", fmu.last_message());

@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use coupler_draft_gear::choices::SystemKind;
 use coupler_draft_gear::fmi2::exports::*;
 use coupler_draft_gear::fmi2::types::*;
 use coupler_draft_gear::fmi2::MODEL_DESCRIPTION_XML;
@@ -30,7 +31,7 @@ fn write_back_every_start_value(fmu: &Fmu) {
 fn writing_back_every_start_value_changes_nothing() {
     let fmu = Fmu::new("writes-back");
     write_back_every_start_value(&fmu);
-    assert_eq!(fmu.set_integer(Integer::ASystem, 2), Fmi2Status::Ok);
+    assert_eq!(fmu.set_integer(Integer::ASystem, SystemKind::QKX100_13A.code()), Fmi2Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(fmu.c) }, Fmi2Status::Ok);
     // 13A on a: its free angle is the preset's 9 deg (resources/presets/QKX100_13A.json), not
     // the DFC-E100 3.5 deg a start value would carry; b stays DFC-E100.

@@ -4,6 +4,7 @@
 mod common;
 
 use common::*;
+use coupler_draft_gear::choices::SystemKind;
 use coupler_draft_gear::fmi2::types::{Fmi2Status, Fmi2String};
 use coupler_draft_gear::variables::{Integer, Real};
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -36,8 +37,8 @@ fn rss_kib() -> usize {
 
 fn cycle() {
     let fmu = Fmu::initialized("cycle", |f| {
-        f.set_integer(Integer::ASystem, 2);
-        f.set_integer(Integer::BSystem, 2);
+        f.set_integer(Integer::ASystem, SystemKind::QKX100_13A.code());
+        f.set_integer(Integer::BSystem, SystemKind::QKX100_13A.code());
     });
     for k in 0..3 {
         fmu.set_reals(&[Real::BX, Real::BVx], &[-17.3 + 0.01 * k as f64, 0.01]);

@@ -4,7 +4,7 @@
 //! (`bindings`); this file holds what the kinds of binding mean, and the choices.
 #![deny(unsafe_code)]
 
-use crate::physics::presets::BUILTIN_NAMES;
+use crate::choices::SystemKind;
 use crate::physics::step::{self, bodies, Inputs, STATE_VALUES};
 use crate::physics::{
     AnglingMechanism, Connection, ConnectionParams, ConnectionState, DraftGearModel, FrictionModel, GeometryError,
@@ -52,8 +52,11 @@ const SYSTEM: [Integer; 2] = [Integer::ASystem, Integer::BSystem];
 const SHOULDER_MODEL: [Integer; 2] = [Integer::AShoulderModel, Integer::BShoulderModel];
 const FRICTION_MODEL: [Integer; 2] = [Integer::AFrictionModel, Integer::BFrictionModel];
 const SYSTEM_FILE: [Str; 2] = [Str::ASystemFile, Str::BSystemFile];
-const DRAFT_GEAR_MODELS: [DraftGearModel; 2] = [DraftGearModel::VelocityBand, DraftGearModel::Friction];
-const KINEMATICS: [Kinematics; 2] = [Kinematics::FixedPivots, Kinematics::Followers];
+
+/// The item of a choice set through `check_choice` (so always one of its codes).
+fn chosen<T>(code: i32, from_code: fn(i32) -> Option<T>) -> T {
+    from_code(code).expect("a code checked by check_choice")
+}
 
 #[inline]
 fn real(vr: u32) -> Result<Real, Error> {
@@ -86,7 +89,8 @@ fn finite_outputs(loads: &Loads, what: &str) -> Result<(), Error> {
 /// Everything an instance's model holds. Clone = an FMU state.
 #[derive(Clone, Debug)]
 pub struct Coupler {
-    /// The built-in presets as read from resources/presets at instantiation.
+    /// The built-in presets as read from resources/presets at instantiation, in the order
+    /// of `SystemKind::ALL`.
     presets: Vec<Preset>,
     inputs: Inputs,
     /// First time derivatives of the inputs, as the master set them.
@@ -177,19 +181,18 @@ impl Coupler {
         let file_var = SYSTEM_FILE[side];
         let file = self.strings[file_var as usize].clone();
         let mut preset = if file.is_empty() {
-            self.presets[(self.integers[SYSTEM[side] as usize] - 1) as usize].clone()
+            let kind = chosen(self.integers[SYSTEM[side] as usize], SystemKind::from_code);
+            self.presets[SystemKind::ALL.iter().position(|&k| k == kind).expect("every kind")].clone()
         } else {
             let name = file_var.info().name;
             let text = self.system_file_text(side, &file).map_err(|e| Error::Configuration(format!("{name}: {e}")))?;
             Preset::from_json(&file, &text).map_err(|e| Error::Configuration(format!("{name}: {e}")))?
         };
         if let AnglingMechanism::AligningShoulder { model, .. } = &mut preset.angling {
-            *model = [ShoulderModel::Continuous, ShoulderModel::AsPrinted, ShoulderModel::ThroughGear]
-                [(self.integers[SHOULDER_MODEL[side] as usize] - 1) as usize];
+            *model = chosen(self.integers[SHOULDER_MODEL[side] as usize], ShoulderModel::from_code);
         }
         if let Some(pair) = &mut preset.friction {
-            pair.model = [FrictionModel::StickSlip, FrictionModel::AsPrinted, FrictionModel::ElasticSlip]
-                [(self.integers[FRICTION_MODEL[side] as usize] - 1) as usize];
+            pair.model = chosen(self.integers[FRICTION_MODEL[side] as usize], FrictionModel::from_code);
         }
         for binding in REAL_BINDINGS {
             match binding {
@@ -227,8 +230,8 @@ impl Coupler {
         let b = self.side_system(1)?;
         let mut params = ConnectionParams::new(a, b);
         params.draft_gear_model =
-            DRAFT_GEAR_MODELS[(self.integers[Integer::CouplerDraftGearModel as usize] - 1) as usize];
-        params.kinematics = KINEMATICS[(self.integers[Integer::CouplerKinematics as usize] - 1) as usize];
+            chosen(self.integers[Integer::CouplerDraftGearModel as usize], DraftGearModel::from_code);
+        params.kinematics = chosen(self.integers[Integer::CouplerKinematics as usize], Kinematics::from_code);
         apply_parameters(&self.parameters, &mut params);
         self.connection = Some(Connection::new(params).map_err(|e| Error::Configuration(e.0))?);
         self.loads = None;
@@ -376,8 +379,9 @@ impl Model for Coupler {
 
     /// Reads the presets from `resources/presets/<name>.json`.
     fn instantiate(resources: &Path) -> Result<Coupler, Error> {
-        let presets = BUILTIN_NAMES
+        let presets = SystemKind::ALL
             .iter()
+            .map(|kind| kind.name())
             .map(|name| Preset::from_file(&resources.join("presets").join(format!("{name}.json"))))
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| Error::Configuration(format!("cannot load the presets from the FMU's resources: {e}")))?;
@@ -697,8 +701,12 @@ mod tests {
     }
 
     #[test]
-    fn presets_are_listed_in_enumeration_order() {
-        assert_eq!(BUILTIN_NAMES, crate::variables::SYSTEMKIND_ITEMS);
+    fn every_system_kind_is_a_builtin_preset() {
+        let mut kinds = SystemKind::ALL.map(SystemKind::name);
+        let mut builtins = crate::physics::presets::BUILTIN_NAMES;
+        kinds.sort_unstable();
+        builtins.sort_unstable();
+        assert_eq!(kinds, builtins);
     }
 
     #[test]

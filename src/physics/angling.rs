@@ -7,33 +7,13 @@
 
 use super::dual::Scalar;
 
-/// Which law the aligning shoulder follows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum ShoulderModel {
-    /// min(k_c L (|theta| - alpha), F+ L) beyond alpha, plus the structural stop beyond beta.
-    #[default]
-    Continuous,
-    /// Eq. 3 as printed: F+ L for alpha <= |theta| <= beta (a jump at alpha and at beta).
-    AsPrinted,
-    /// The paper's mechanism (docs/model.md §3.1): beyond alpha, in buff, the bump on the
-    /// follower adds L (|theta| - alpha) to the gear compression ([`AnglingMechanism::bump_m`]),
-    /// and the torque is the gear force through the arm, F+ L: it comes out of the gear's
-    /// energy. The structural stop beyond beta as in Continuous.
-    ThroughGear,
-}
+/// Which law the aligning shoulder follows (docs/model.md §3.1): the choice `ShoulderModel`
+/// of variables.toml.
+pub use crate::choices::ShoulderModel;
 
-/// Which law the coupler-tail friction pair follows.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum FrictionModel {
-    /// Position-based stick-slip with a committed state (s, theta_ref).
-    #[default]
-    StickSlip,
-    /// Eq. 5 as printed: mu F+ sat(v_r / v_t), no state (a viscous damper below v_t).
-    AsPrinted,
-    /// An elastic slip displacement z with a fixed stiffness k_f, the force k_f z clamped to
-    /// +-mu F+ (docs/model.md §3.3): committed state (z, theta_ref).
-    ElasticSlip,
-}
+/// Which law the coupler-tail friction pair follows (docs/model.md §3.3): the choice
+/// `FrictionModel` of variables.toml.
+pub use crate::choices::FrictionModel;
 
 /// Default stiffness k_f of the ElasticSlip friction pair \[N/m\]: StickSlip's stick stiffness
 /// mu F / z0 at F = 1 MN (mu = 0.32, z0 = 0.1 mm), near the braking train's full-braking

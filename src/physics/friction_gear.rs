@@ -11,15 +11,9 @@ use super::curve::Curve;
 use super::draft_gear::{GearResponse, SeriesGear};
 use super::dual::Scalar;
 
-/// Which law the draft gears of a connection follow.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum DraftGearModel {
-    /// Mean curve plus a rate-saturated band (docs/model.md §2.1, the paper's law).
-    #[default]
-    VelocityBand,
-    /// Stick between the curves, slide along them (docs/model.md §2.2).
-    Friction,
-}
+/// Which law the draft gears of a connection follow (docs/model.md §2): the choice
+/// `DraftGearModel` of variables.toml.
+pub use crate::choices::DraftGearModel;
 
 /// The committed state of the Friction law: the force F_0 >= 0 and travel X_0 >= 0 beyond the
 /// slack where the gear last stood, and the side of the slack, sign_0 in {-1, 0, +1}

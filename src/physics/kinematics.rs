@@ -5,16 +5,8 @@ use super::draft_gear::SeriesGear;
 use super::dual::{dot, mat_t_vec, mat_vec, zeros, Dual, Scalar};
 use nalgebra::{Matrix3, Vector3};
 
-/// Where the pivots sit (docs/model.md §4).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Kinematics {
-    /// The pivots are fixed in the bodies; the gears' travel shortens the pivot distance.
-    #[default]
-    FixedPivots,
-    /// The paper's Fig. 5: each pivot sits on a follower that moves along its body's x axis
-    /// by its gear's travel; the rod keeps its length beyond the slack (§4.3).
-    Followers,
-}
+/// Where the pivots sit (docs/model.md §4): the choice `Kinematics` of variables.toml.
+pub use crate::choices::Kinematics;
 
 /// A carbody's rigid-body state in the world frame (docs/model.md §6 inputs). `BodyState` (on `f64`) is
 /// the input type; a `BodyState<Dual>` carries an input direction too (see [`BodyState::lift`]),

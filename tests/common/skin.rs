@@ -4,6 +4,7 @@
 //! tests/fmi3.rs run it for each skin.
 
 use super::{outputs, INPUTS};
+use coupler_draft_gear::choices::{FrictionModel, Kinematics, SystemKind};
 use coupler_draft_gear::physics::test_rng::Rng;
 use coupler_draft_gear::variables::{Integer, Real};
 use std::fmt::Debug;
@@ -104,8 +105,8 @@ pub fn run<F: Skin>(fmu: &F, t0: f64, n: usize) -> Vec<u64> {
 
 /// QKX100_13A on both sides.
 pub fn qkx<F: Skin>(f: &F) {
-    assert_eq!(f.set_enum(Integer::ASystem, 2), F::OK);
-    assert_eq!(f.set_enum(Integer::BSystem, 2), F::OK);
+    assert_eq!(f.set_enum(Integer::ASystem, SystemKind::QKX100_13A.code().into()), F::OK);
+    assert_eq!(f.set_enum(Integer::BSystem, SystemKind::QKX100_13A.code().into()), F::OK);
 }
 
 /// The current state, serialized.
@@ -219,9 +220,9 @@ pub fn get_set_state_reruns_bit_identically<F: Skin>() {
 /// The paper's mechanism: ElasticSlip pairs (committed state z, theta_ref) and followers.
 fn qkx_mechanism<F: Skin>(f: &F) {
     qkx(f);
-    assert_eq!(f.set_enum(Integer::AFrictionModel, 3), F::OK);
-    assert_eq!(f.set_enum(Integer::BFrictionModel, 3), F::OK);
-    assert_eq!(f.set_enum(Integer::CouplerKinematics, 2), F::OK);
+    assert_eq!(f.set_enum(Integer::AFrictionModel, FrictionModel::ElasticSlip.code().into()), F::OK);
+    assert_eq!(f.set_enum(Integer::BFrictionModel, FrictionModel::ElasticSlip.code().into()), F::OK);
+    assert_eq!(f.set_enum(Integer::CouplerKinematics, Kinematics::Followers.code().into()), F::OK);
 }
 
 pub fn get_set_and_serialized_state_carry_the_elastic_slip_state<F: Skin>() {
@@ -376,7 +377,7 @@ pub fn debug_logging_switches_call_logging_by_category<F: Skin>() {
 
 pub fn reset_returns_to_instantiated_with_the_start_values<F: Skin>() {
     let fmu = F::initialized("reset", |f| {
-        assert_eq!(f.set_enum(Integer::ASystem, 2), F::OK);
+        assert_eq!(f.set_enum(Integer::ASystem, SystemKind::QKX100_13A.code().into()), F::OK);
         assert_eq!(f.set_reals(&[Real::CouplerGap], &[0.02]), F::OK);
     });
     fmu.set_reals(&[Real::BX], &[-17.25]);
@@ -388,7 +389,7 @@ pub fn reset_returns_to_instantiated_with_the_start_values<F: Skin>() {
     assert_eq!(fmu.get_real(Real::CouplerGap), 0.010);
     assert_eq!(fmu.get_real(Real::BX), -17.312);
     assert_eq!(fmu.get_real(Real::CouplerDissipatedEnergy), 0.0);
-    assert_eq!(fmu.get_enum(Integer::ASystem), (F::OK, 1));
+    assert_eq!(fmu.get_enum(Integer::ASystem), (F::OK, SystemKind::default().code().into()));
     assert_eq!(fmu.exit_initialization(), F::OK);
     // The stop time given on entering Initialization Mode bounds the steps.
     assert_eq!(fmu.do_step(0.0, 2.0), F::ERROR);
