@@ -7,9 +7,6 @@
 //!
 //! - `$OUT_DIR/choices.rs` and `$OUT_DIR/choices.h`: the choices as Rust enums and C codes.
 //!
-//! The environment variable `VARIABLES_TOML` names another source file (the test that
-//! reorders a choice's items builds a copy of the crate with it).
-//!
 //! One module per product: `source` parses and expands the file, `fmi2_xml` and
 //! `rust_tables` generate from the expanded variables, and `fmi3` the FMI 3.0 description
 //! and terminals (`$OUT_DIR/fmi3/`, `$OUT_DIR/fmi3.rs`). The GUID is a hash of the FMI 2.0 description, so any change to the interface
@@ -24,11 +21,10 @@ mod source;
 use std::path::PathBuf;
 
 fn main() {
-    println!("cargo:rerun-if-env-changed=VARIABLES_TOML");
-    let path = std::env::var("VARIABLES_TOML").unwrap_or_else(|_| "modelDescription/variables.toml".into());
+    let path = "modelDescription/variables.toml";
     println!("cargo:rerun-if-changed={path}");
     println!("cargo:rerun-if-changed=build");
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {path}: {e}"));
+    let text = std::fs::read_to_string(path).expect("read modelDescription/variables.toml");
     let src: source::Source = toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
     let vars = source::expand(&src);
     source::validate(&src, &vars);
