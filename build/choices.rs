@@ -28,7 +28,8 @@ pub fn rust(src: &Source, vars: &[Var]) -> String {
     for e in &src.enumeration {
         let name = &e.name;
         let default = default_item(src, vars, name);
-        writeln!(r, "\n/// {} (the choice `{name}`: its items in the order of variables.toml).", e.description).unwrap();
+        writeln!(r, "\n/// {} (the choice `{name}`: its items in the order of variables.toml).", e.description)
+            .unwrap();
         writeln!(r, "#[allow(non_camel_case_types)] // the items' names, as the model description spells them")
             .unwrap();
         writeln!(r, "#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]\npub enum {name} {{").unwrap();

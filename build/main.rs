@@ -25,7 +25,8 @@ fn main() {
     println!("cargo:rerun-if-changed={path}");
     println!("cargo:rerun-if-changed=build");
     let text = std::fs::read_to_string(path).expect("read modelDescription/variables.toml");
-    let src: source::Source = toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut src: source::Source = toml::from_str(&text).unwrap_or_else(|e| panic!("{path}: {e}"));
+    source::cite_manual(&mut src);
     let vars = source::expand(&src);
     source::validate(&src, &vars);
     let placeholder = "{00000000-0000-0000-0000-000000000000}";

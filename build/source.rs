@@ -25,6 +25,8 @@ pub struct Model {
     pub author: String,
     pub version: String,
     pub generation_tool: String,
+    /// How descriptions cite the theory manual (`{section}`: e.g. §2.1).
+    pub manual: String,
     pub co_simulation: Vec<[String; 2]>,
     pub log_categories: Vec<[String; 2]>,
 }
@@ -198,6 +200,23 @@ struct Entry {
     description: String,
 }
 
+/// Every `{manual §x.y}` in the descriptions written as the model's citation of the manual.
+pub fn cite_manual(src: &mut Source) {
+    let template = src.model.manual.clone();
+    let cite = |text: &mut String| {
+        while let Some(start) = text.find("{manual ") {
+            let end = start + text[start..].find('}').unwrap_or_else(|| panic!("unterminated {{manual in {text}"));
+            let section = text[start + "{manual ".len()..end].to_string();
+            text.replace_range(start..=end, &template.replace("{section}", &section));
+        }
+    };
+    for e in &mut src.enumeration {
+        cite(&mut e.description);
+        e.items.iter_mut().for_each(|[_, description]| cite(description));
+    }
+    src.side.iter_mut().chain(src.variable.iter_mut()).for_each(|e| cite(&mut e.description));
+}
+
 /// A closed or open interval of allowed values.
 #[derive(Clone, Copy)]
 pub struct Range {
@@ -344,7 +363,7 @@ pub fn expand(src: &Source) -> Vec<Var> {
             unit: e.unit.clone(),
             display_unit: e.display_unit.clone(),
             declared_type: e.declared_type.clone(),
-            depends: e.depends.clone(),
+            depends: e.depends,
             range: e.range.as_ref().map(|r| parse_range(&e.name, r)),
             is_position_input: matches!(binding, Binding::Input(_)) && timeless(&e.unit),
             binding,

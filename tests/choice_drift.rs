@@ -77,8 +77,11 @@ fn reordering_a_choice_in_variables_toml_changes_its_codes_and_not_its_laws() {
         .filter(|l| !l.starts_with("criterion"))
         .map(|l| format!("{l}\n"))
         .collect();
-    std::fs::write(copy.join("Cargo.toml"), manifest + "\n[[example]]\nname = \"probe\"\npath = \"examples/main.rs\"\n")
-        .unwrap();
+    std::fs::write(
+        copy.join("Cargo.toml"),
+        manifest + "\n[[example]]\nname = \"probe\"\npath = \"examples/main.rs\"\n",
+    )
+    .unwrap();
     std::fs::write(
         copy.join("examples/main.rs"),
         "mod common;\nmod probe;\nfn main() {\n    print!(\"{}\", probe::report());\n}\n",

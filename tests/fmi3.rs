@@ -426,7 +426,12 @@ fn a_system_file_uri_refused_names_no_fmi2_argument() {
 
 #[test]
 fn outputs_equal_the_fmi2_skin_bit_for_bit() {
-    for systems in [[SystemKind::DFC_E100, SystemKind::DFC_E100], [SystemKind::QKX100_13A, SystemKind::QKX100_13A], [SystemKind::DFC_E100, SystemKind::QKX100_13A], [SystemKind::QKX100_13A, SystemKind::Rigid]] {
+    for systems in [
+        [SystemKind::DFC_E100, SystemKind::DFC_E100],
+        [SystemKind::QKX100_13A, SystemKind::QKX100_13A],
+        [SystemKind::DFC_E100, SystemKind::QKX100_13A],
+        [SystemKind::QKX100_13A, SystemKind::Rigid],
+    ] {
         let fmu3 = Fmu3::initialized("three", |f| {
             assert_eq!(f.set_enum(Integer::ASystem, systems[0].code().into()), Fmi3Status::Ok);
             assert_eq!(f.set_enum(Integer::BSystem, systems[1].code().into()), Fmi3Status::Ok);

@@ -439,7 +439,11 @@ fn directional_derivatives_match_finite_differences() {
     let in_vrs: Vec<u32> = INPUTS.iter().map(|v| v.info().vr).collect();
     let mut worst: f64 = 0.0;
     let mut checked = 0;
-    for (systems, x0) in [([SystemKind::DFC_E100, SystemKind::DFC_E100], 0.045), ([SystemKind::QKX100_13A, SystemKind::QKX100_13A], 0.035), ([SystemKind::DFC_E100, SystemKind::QKX100_13A], -0.03)] {
+    for (systems, x0) in [
+        ([SystemKind::DFC_E100, SystemKind::DFC_E100], 0.045),
+        ([SystemKind::QKX100_13A, SystemKind::QKX100_13A], 0.035),
+        ([SystemKind::DFC_E100, SystemKind::QKX100_13A], -0.03),
+    ] {
         for _ in 0..12 {
             // Buff or draft well inside a table segment, rates inside the band, small angles,
             // a little roll and pitch: away from every kink.

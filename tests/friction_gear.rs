@@ -114,7 +114,10 @@ fn bad_friction_parameters_are_refused_with_a_reason() {
     let fmu = Fmu::new("friction-params");
     assert_eq!(fmu.set_real(Real::AGearStickStiffness, 0.0), Fmi2Status::Error);
     assert!(fmu.last_message().contains("a.gearStickStiffness"), "{}", fmu.last_message());
-    assert_eq!(fmu.set_integer(Integer::CouplerDraftGearModel, DraftGearModel::ALL.len() as i32 + 1), Fmi2Status::Error);
+    assert_eq!(
+        fmu.set_integer(Integer::CouplerDraftGearModel, DraftGearModel::ALL.len() as i32 + 1),
+        Fmi2Status::Error
+    );
     assert!(fmu.last_message().contains("VelocityBand"), "{}", fmu.last_message());
     // A stick line flatter than the preload ramps: refused when the connection is built.
     assert_eq!(unsafe { fmi2SetupExperiment(fmu.c, 0, 0.0, 0.0, 0, 0.0) }, Fmi2Status::Ok);

@@ -5,7 +5,7 @@
 mod common;
 
 use common::*;
-use coupler_draft_gear::choices::SystemKind;
+use coupler_draft_gear::choices::{FrictionModel, Kinematics, SystemKind};
 use coupler_draft_gear::fmi2::exports::*;
 use coupler_draft_gear::fmi2::types::*;
 use coupler_draft_gear::fmi2::MODEL_DESCRIPTION_XML;
@@ -53,10 +53,13 @@ fn the_xml_declares_choices_as_integers_and_values_in_effect_as_calculated_param
         &xml[at..at + xml[at..].find("</ScalarVariable>").unwrap()]
     };
     let system = variable("a.system");
-    assert!(system.contains("<Integer min=\"1\" max=\"3\" start=\"1\"/>"), "{system}");
-    assert!(system.contains("1 = DFC_E100") && system.contains("2 = QKX100_13A") && system.contains("3 = Rigid"));
-    assert!(variable("b.frictionModel").contains("<Integer min=\"1\" max=\"3\""));
-    assert!(variable("coupler.kinematics").contains("<Integer min=\"1\" max=\"2\" start=\"1\"/>"));
+    let range = |n: usize, start: i32| format!("<Integer min=\"1\" max=\"{n}\" start=\"{start}\"/>");
+    assert!(system.contains(&range(SystemKind::ALL.len(), SystemKind::default().code())), "{system}");
+    for kind in SystemKind::ALL {
+        assert!(system.contains(&format!("{} = {} (", kind.code(), kind.name())), "{system}");
+    }
+    assert!(variable("b.frictionModel").contains(&range(FrictionModel::ALL.len(), FrictionModel::default().code())));
+    assert!(variable("coupler.kinematics").contains(&range(Kinematics::ALL.len(), Kinematics::default().code())));
     let free = variable("a.freeAngle");
     assert!(free.contains("causality=\"calculatedParameter\" variability=\"fixed\" initial=\"calculated\""), "{free}");
     assert!(!free.contains("start="), "{free}");

@@ -88,7 +88,7 @@ macro_rules! refusing_function {
 }
 
 const NOT_MODEL_EXCHANGE: &str = "this FMU implements FMI 3.0 co-simulation only, not Model Exchange";
-const NO_EVENT_MODE: &str = "this FMU has no event mode (hasEventMode = false)";
+const NO_EVENT_MODE: &str = super::HAS_EVENT_MODE_REFUSAL;
 const NO_CLOCKS: &str = "this FMU has no clocks";
 const NO_STRUCTURAL_PARAMETERS: &str = "this FMU has no structural parameters (no configuration mode)";
 
@@ -262,7 +262,10 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             return fail(format!("eventModeUsed = true refused: {NO_EVENT_MODE}"));
         }
         if n_required_intermediate_variables != 0 {
-            return fail("requiredIntermediateVariables refused: providesIntermediateUpdate = false".into());
+            return fail(format!(
+                "requiredIntermediateVariables refused: {}",
+                super::PROVIDES_INTERMEDIATE_UPDATE_REFUSAL
+            ));
         }
         let resources = match resources {
             Some(r) if !r.is_empty() => Path::new(r),
@@ -626,8 +629,7 @@ refusing_function!(NO_CLOCKS, fmi3SetClock(_vr: *const Fmi3ValueReference, _nvr:
 
 // ---------------------------------------------------------------- dependencies
 
-const NO_PER_ELEMENT_DEPENDENCIES: &str =
-    "providesPerElementDependencies = false: the dependencies are the ModelStructure of modelDescription.xml";
+const NO_PER_ELEMENT_DEPENDENCIES: &str = super::PROVIDES_PER_ELEMENT_DEPENDENCIES_REFUSAL;
 
 refusing_function!(NO_PER_ELEMENT_DEPENDENCIES, fmi3GetNumberOfVariableDependencies(_vr: Fmi3ValueReference, _n: *mut usize));
 
@@ -775,7 +777,7 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     }
 }
 
-refusing_function!("providesAdjointDerivatives = false: use fmi3GetDirectionalDerivative", fmi3GetAdjointDerivative(_unknowns: *const Fmi3ValueReference, _n_unknowns: usize, _knowns: *const Fmi3ValueReference, _n_knowns: usize, _seed: *const Fmi3Float64, _n_seed: usize, _sensitivity: *mut Fmi3Float64, _n_sensitivity: usize));
+refusing_function!(super::PROVIDES_ADJOINT_DERIVATIVES_REFUSAL, fmi3GetAdjointDerivative(_unknowns: *const Fmi3ValueReference, _n_unknowns: usize, _knowns: *const Fmi3ValueReference, _n_knowns: usize, _seed: *const Fmi3Float64, _n_seed: usize, _sensitivity: *mut Fmi3Float64, _n_sensitivity: usize));
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetOutputDerivatives(

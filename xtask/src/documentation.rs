@@ -441,7 +441,10 @@ fn index_html(xml: &str, terminals_xml: Option<&str>) -> Result<String, String> 
     body.push_str(&choice_note);
     body.push_str(&USE_TAIL.replace("{presets}", &BUILTIN_NAMES.map(code).join(", ")));
     body.push_str(&interface_notes);
-    body.push_str(EXAMPLE);
+    body.push_str(&format!(
+        "<h2>Example (fmpy)</h2>\n<pre>\n{}</pre>\n",
+        escape(&crate::readme::fmpy_example("CouplerDraftGear.fmu"))
+    ));
 
     body.push_str("<h2>Capabilities</h2>\n<table>\n");
     for (name, value) in &m.capabilities {
@@ -545,21 +548,6 @@ master that writes back every declared start value therefore changes nothing.</l
 <li><code>resources/presets</code> holds one JSON file per built-in system ({presets}); <code>B.systemFile</code> may
 name a user file in the same format (tables in mm and kN from the preload point; every field is validated).</li>
 </ul>
-"#;
-
-const EXAMPLE: &str = r#"<h2>Example (fmpy)</h2>
-<pre>
-from fmpy import simulate_fmu
-import numpy as np
-t = np.linspace(0, 20, 2001)                        # b closes in by 80 mm (buff), then releases
-ramp = np.where(t &lt;= 10, t / 10, (20 - t) / 10)
-sig = np.zeros(len(t), dtype=[('time', float), ('b.x', float), ('b.vx', float)])
-sig['time'], sig['b.x'], sig['b.vx'] = t, -17.312 + 0.08 * ramp, np.where(t &lt; 10, 0.008, -0.008)
-res = simulate_fmu('CouplerDraftGear.fmu', stop_time=20, output_interval=0.01, input=sig,
-                   start_values={'a.system': 2, 'b.system': 2},   # 13A/QKX-100 on both sides
-                   output=['coupler.force', 'coupler.compression', 'coupler.dissipatedEnergy'])
-print(res['coupler.force'].max() / 1e3, 'kN peak buff')
-</pre>
 "#;
 
 #[cfg(test)]

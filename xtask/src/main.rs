@@ -5,11 +5,17 @@
 //! - target/fmu/fmi3/CouplerDraftGear.fmu, FMI 3.0 (modelDescription.xml,
 //!   binaries/x86_64-linux, binaries/x86_64-windows likewise, resources, documentation, terminalsAndIcons).
 //!
+//! - target/fmu/CouplerDraftGear_choices.h, the choices' codes for C masters.
+//!
+//! `readme` rewrites the generated blocks of README.md (the interface and choices tables, the
+//! fmpy example) and docs/model.md (the choices' codes).
+//!
 //! The model descriptions (and terminals) come from the library, which generated them from
 //! modelDescription/variables.toml; `documentation` renders each FMU's variable page from its
 //! model description, and the theory manual docs/model.md with its figures.
 
 mod documentation;
+mod readme;
 mod windows;
 
 use coupler_draft_gear::fmi2::MODEL_DESCRIPTION_XML;
@@ -135,13 +141,26 @@ fn main() {
                 let fmu = package(&root, version, &build_cdylib(&root, features));
                 println!("wrote {}", fmu.display());
             }
+            // The choices' codes for C masters (fmu-tests/windows/driver.h includes it).
+            let header = root.join(format!("target/fmu/{MODEL_IDENTIFIER}_choices.h"));
+            std::fs::write(&header, coupler_draft_gear::choices::C_HEADER).expect("write the choices header");
+            println!("wrote {}", header.display());
+        }
+        (Some("readme"), None) => {
+            for (file, _) in readme::FILES {
+                let path = workspace_root().join(file);
+                let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("read {file}: {e}"));
+                let text = readme::rewrite(&text).unwrap_or_else(|e| panic!("{file}: {e}"));
+                std::fs::write(&path, text).unwrap_or_else(|e| panic!("write {file}: {e}"));
+                println!("wrote {}", path.display());
+            }
         }
         (Some("passthrough-description"), Some(path)) => {
             std::fs::write(path, passthrough_description()).expect("write the pass-through's model description");
             println!("wrote {path}");
         }
         _ => {
-            eprintln!("usage: cargo run -p xtask --release -- package | passthrough-description <file>");
+            eprintln!("usage: cargo run -p xtask --release -- package | readme | passthrough-description <file>");
             std::process::exit(2);
         }
     }
