@@ -87,7 +87,7 @@ fn c_name(name: &str) -> String {
         if c.is_ascii_uppercase() && previous_lower {
             r.push('_');
         }
-        previous_lower = c.is_ascii_lowercase() || c.is_ascii_digit();
+        previous_lower = c.is_ascii_lowercase();
         r.push(c.to_ascii_uppercase());
     }
     r
