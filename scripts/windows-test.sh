@@ -22,7 +22,7 @@ root="$PWD"
 bash scripts/windows-toolchain.sh
 fmu="$root/target/fmu/CouplerDraftGear.fmu"
 fmu3="$root/target/fmu/fmi3/CouplerDraftGear.fmu"
-if [ "${REBUILD_FMU:-0}" = 1 ] || [ ! -f "$fmu" ] || [ ! -f "$fmu3" ]; then
+if [ "${REBUILD_FMU:-0}" = 1 ] || [ ! -f "$fmu" ] || [ ! -f "$fmu3" ] || [ ! -f "$root/target/fmu/CouplerDraftGear_choices.h" ]; then
     bash scripts/build-fmu.sh
 fi
 work="$root/target/windows/test"
@@ -84,8 +84,9 @@ PY
 
 mkdir -p "$work/bin"
 for driver in driver driver3; do
-    gcc -std=c99 -O2 -Wall -Wextra -Werror -o "$work/bin/$driver" "fmu-tests/windows/$driver.c" -ldl
-    x86_64-w64-mingw32-gcc -std=c99 -O2 -Wall -Wextra -Werror -static -o "$work/bin/$driver.exe" \
+    # -I target/fmu: the choices' codes (CouplerDraftGear_choices.h, written with the .fmu).
+    gcc -std=c99 -O2 -Wall -Wextra -Werror -I "$root/target/fmu" -o "$work/bin/$driver" "fmu-tests/windows/$driver.c" -ldl
+    x86_64-w64-mingw32-gcc -std=c99 -O2 -Wall -Wextra -Werror -static -I "$root/target/fmu" -o "$work/bin/$driver.exe" \
         "fmu-tests/windows/$driver.c"
 done
 

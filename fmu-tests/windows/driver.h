@@ -4,7 +4,7 @@
  * compared bit for bit (scripts/windows-test.sh):
  *
  *   driver steps LIBRARY TOKEN RESOURCES OUTFILE INPUTS OUTPUTS
- *       Two instances (systems 1 and 2 on both sides) through a full life cycle: 4000 steps of
+ *       Two instances (DFC_E100 and QKX100_13A on both sides) through a full life cycle: 4000 steps of
  *       1 ms of a buff/draft stroke of body b with a yaw swing; every output of every step
  *       written to OUTFILE as the hex bit pattern of the double.
  *       TOKEN: the GUID (FMI 2.0) or instantiation token (FMI 3.0); RESOURCES: the resource
@@ -22,6 +22,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* The choices' codes, generated from variables.toml (target/fmu, written by the packaging). */
+#include "CouplerDraftGear_choices.h"
 
 #ifdef _WIN32
 #include <windows.h>
@@ -131,7 +134,7 @@ static int steps(int argc, char **argv, const struct calls *calls) {
     library_t lib = open_library(argv[2]);
     if (!lib) fail("cannot load %s", argv[2]);
     calls->load(lib);
-    void *c[2] = {calls->start(&run, "dfc", 1), calls->start(&run, "qkx", 2)};
+    void *c[2] = {calls->start(&run, "dfc", SYSTEM_KIND_DFC_E100), calls->start(&run, "qkx", SYSTEM_KIND_QKX100_13A)};
     const double h = 1e-3;
     const int n_steps = 4000;
     double values[MAX_OUTPUTS];
