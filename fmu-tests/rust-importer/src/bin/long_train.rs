@@ -21,6 +21,7 @@
 //!
 //! `--law` sets coupler.draftGearModel (default VelocityBand, the FMU's default).
 
+use rust_importer::ltd::{self, Law};
 use rust_importer::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
@@ -59,13 +60,13 @@ struct Args {
     runs: usize,
     connections: usize,
     seconds: f64,
-    /// coupler.draftGearModel: 1 VelocityBand, 2 Friction.
-    law: i32,
+    /// coupler.draftGearModel.
+    law: Law,
     json: Option<String>,
 }
 
 fn args() -> Args {
-    let mut a = Args { runs: 3, connections: 1000, seconds: 10.0, law: 1, json: None };
+    let mut a = Args { runs: 3, connections: 1000, seconds: 10.0, law: Law::default(), json: None };
     let mut it = std::env::args().skip(1);
     while let Some(flag) = it.next() {
         let mut value = || it.next().unwrap_or_else(|| panic!("{flag} needs a value"));
@@ -73,26 +74,12 @@ fn args() -> Args {
             "--runs" => a.runs = value().parse().expect("--runs N"),
             "--connections" => a.connections = value().parse().expect("--connections N"),
             "--seconds" => a.seconds = value().parse().expect("--seconds S"),
-            "--law" => {
-                a.law = match value().as_str() {
-                    "VelocityBand" => 1,
-                    "Friction" => 2,
-                    other => panic!("--law VelocityBand|Friction, not {other}"),
-                }
-            }
+            "--law" => a.law = ltd::parse_law(&value()).unwrap_or_else(|e| panic!("--law: {e}")),
             "--json" => a.json = Some(value()),
             other => panic!("unknown argument {other}"),
         }
     }
     a
-}
-
-fn law_name(law: i32) -> &'static str {
-    if law == 2 {
-        "Friction"
-    } else {
-        "VelocityBand"
-    }
 }
 
 fn traction(t: f64) -> f64 {
@@ -115,12 +102,12 @@ struct RunResult {
     max_buff_kn: f64,
 }
 
-fn run(import: &fmi::fmi2::import::Fmi2Import, n_conn: usize, seconds: f64, law: i32) -> RunResult {
+fn run(import: &fmi::fmi2::import::Fmi2Import, n_conn: usize, seconds: f64, law: Law) -> RunResult {
     let n_bodies = n_conn + 1;
     let in_vrs = vrs(import, &["a.x", "a.vx", "b.x", "b.vx"]);
     let out_vrs = vrs(import, &["a.Fx", "b.Fx"]);
     let all_in = vrs_of(import, fmi::schema::fmi2::Causality::Input);
-    let integers = [(vr(import, "coupler.draftGearModel"), law)];
+    let integers = [(vr(import, "coupler.draftGearModel"), law.code())];
 
     // Train state: couplers spread over the slack (|x| <= 4 mm), speeds around 10 m/s.
     let mut x: Vec<f64> = (0..n_bodies).map(|i| -(i as f64) * SPACING + 0.004 * (i as f64 * 0.37).sin()).collect();
@@ -238,7 +225,7 @@ fn main() {
         "bench5 long train ({} connections, {} s at 1 ms, {}, {} runs, {}): connection-steps/s min {:.3} M  median {:.3} M  max {:.3} M  (target >= 2 M; wall clock median {:.3} M, thread CPU median {:.3} M)",
         a.connections,
         a.seconds,
-        law_name(a.law),
+        a.law.name(),
         a.runs,
         if wall_clock() { "wall clock" } else { "thread CPU time" },
         sps.0 / 1e6,
@@ -257,7 +244,7 @@ fn main() {
             "{{\n  \"connections\": {},\n  \"seconds\": {},\n  \"law\": \"{}\",\n  \"runs\": {},\n  \"clock\": \"{}\",\n  \"connection_steps_per_s\": {},\n  \"wall_connection_steps_per_s\": {},\n  \"cpu_connection_steps_per_s\": {},\n  \"rss_bytes_per_instance\": {},\n  \"heap_bytes_per_instance\": {},\n  \"host_heap_bytes_per_instance\": {},\n  \"fmu_heap_bytes_per_instance\": {}\n}}\n",
             a.connections,
             a.seconds,
-            law_name(a.law),
+            a.law.name(),
             a.runs,
             if wall_clock() { "wall" } else { "thread-cpu" },
             triple(sps),

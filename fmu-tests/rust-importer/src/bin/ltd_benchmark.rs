@@ -64,7 +64,7 @@ fn parse() -> Result<Options, String> {
             "--train" => cfg.train = value.parse().map_err(|_| format!("--train: `{value}` is not a train number"))?,
             "--duration" => cfg.duration_s = number()?,
             "--step" => cfg.step_s = number()?,
-            "--law" => cfg.law = Law::parse(&value)?,
+            "--law" => cfg.law = ltd::parse_law(&value)?,
             "--notch-rate" => cfg.notch_rate_per_s = number()?,
             "--stick-stiffness" => cfg.stick_stiffness_n_per_m = number()?,
             "--lockup-stiffness" => cfg.lockup_stiffness_n_per_m = number()?,

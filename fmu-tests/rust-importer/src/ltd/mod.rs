@@ -19,34 +19,16 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// `coupler.draftGearModel` (docs/model.md §2.1, §2.2).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Law {
-    VelocityBand,
-    Friction,
-}
+/// `coupler.draftGearModel` (docs/model.md §2.1, §2.2): the FMU's choice, with its codes.
+pub use coupler_draft_gear::choices::DraftGearModel as Law;
+use coupler_draft_gear::choices::SystemKind;
 
-impl Law {
-    pub fn parse(s: &str) -> Result<Law, String> {
-        match s {
-            "VelocityBand" => Ok(Law::VelocityBand),
-            "Friction" => Ok(Law::Friction),
-            other => Err(format!("unknown draft-gear law `{other}` (VelocityBand or Friction)")),
-        }
-    }
-    pub fn name(self) -> &'static str {
-        match self {
-            Law::VelocityBand => "VelocityBand",
-            Law::Friction => "Friction",
-        }
-    }
-    /// The FMU's integer code.
-    fn code(self) -> i32 {
-        match self {
-            Law::VelocityBand => 1,
-            Law::Friction => 2,
-        }
-    }
+/// A draft-gear law by its item name.
+pub fn parse_law(s: &str) -> Result<Law, String> {
+    Law::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = Law::ALL.iter().map(|l| l.name()).collect();
+        format!("unknown draft-gear law `{s}` (one of {})", names.join(", "))
+    })
 }
 
 /// How a slackless drawbar inside a wagon pair is modelled.
@@ -251,7 +233,7 @@ fn instantiate(
     let mut inst = import.instantiate_cs(&name, false, false).map_err(|e| ctx("fmi2Instantiate", &e))?;
     let rigid_bar = drawbar && cfg.drawbar == Drawbar::Rigid;
     if rigid_bar {
-        let rigid = 3; // B.system = Rigid
+        let rigid = SystemKind::Rigid.code();
         inst.set_integer(&[vr(import, "a.system")?, vr(import, "b.system")?], &[rigid, rigid])
             .map_err(|e| ctx("set a/b.system", &e))?;
     } else {
@@ -259,8 +241,8 @@ fn instantiate(
         inst.set_string(&[vr(import, "a.systemFile")?, vr(import, "b.systemFile")?], &files)
             .map_err(|e| ctx("set a/b.systemFile", &e))?;
     }
-    // The law is written only when it is not the FMU's default (VelocityBand).
-    if cfg.law != Law::VelocityBand {
+    // The law is written only when it is not the FMU's default.
+    if cfg.law != Law::default() {
         inst.set_integer(&[vr(import, "coupler.draftGearModel")?], &[cfg.law.code()])
             .map_err(|e| ctx("set coupler.draftGearModel", &e))?;
         if !rigid_bar {
