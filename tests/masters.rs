@@ -5,6 +5,7 @@
 mod common;
 
 use common::*;
+use coupler_draft_gear::choices::{FrictionModel, Kinematics, SystemKind};
 use coupler_draft_gear::fmi2::exports::*;
 use coupler_draft_gear::fmi2::types::*;
 use coupler_draft_gear::fmi2::MODEL_DESCRIPTION_XML;
@@ -30,7 +31,7 @@ fn write_back_every_start_value(fmu: &Fmu) {
 fn writing_back_every_start_value_changes_nothing() {
     let fmu = Fmu::new("writes-back");
     write_back_every_start_value(&fmu);
-    assert_eq!(fmu.set_integer(Integer::ASystem, 2), Fmi2Status::Ok);
+    assert_eq!(fmu.set_integer(Integer::ASystem, SystemKind::QKX100_13A.code()), Fmi2Status::Ok);
     assert_eq!(unsafe { fmi2EnterInitializationMode(fmu.c) }, Fmi2Status::Ok);
     // 13A on a: its free angle is the preset's 9 deg (resources/presets/QKX100_13A.json), not
     // the DFC-E100 3.5 deg a start value would carry; b stays DFC-E100.
@@ -52,10 +53,13 @@ fn the_xml_declares_choices_as_integers_and_values_in_effect_as_calculated_param
         &xml[at..at + xml[at..].find("</ScalarVariable>").unwrap()]
     };
     let system = variable("a.system");
-    assert!(system.contains("<Integer min=\"1\" max=\"3\" start=\"1\"/>"), "{system}");
-    assert!(system.contains("1 = DFC_E100") && system.contains("2 = QKX100_13A") && system.contains("3 = Rigid"));
-    assert!(variable("b.frictionModel").contains("<Integer min=\"1\" max=\"3\""));
-    assert!(variable("coupler.kinematics").contains("<Integer min=\"1\" max=\"2\" start=\"1\"/>"));
+    let range = |n: usize, start: i32| format!("<Integer min=\"1\" max=\"{n}\" start=\"{start}\"/>");
+    assert!(system.contains(&range(SystemKind::ALL.len(), SystemKind::default().code())), "{system}");
+    for kind in SystemKind::ALL {
+        assert!(system.contains(&format!("{} = {} (", kind.code(), kind.name())), "{system}");
+    }
+    assert!(variable("b.frictionModel").contains(&range(FrictionModel::ALL.len(), FrictionModel::default().code())));
+    assert!(variable("coupler.kinematics").contains(&range(Kinematics::ALL.len(), Kinematics::default().code())));
     let free = variable("a.freeAngle");
     assert!(free.contains("causality=\"calculatedParameter\" variability=\"fixed\" initial=\"calculated\""), "{free}");
     assert!(!free.contains("start="), "{free}");

@@ -119,7 +119,7 @@ macro_rules! export_fmi3 {
                         return Err(format!("eventModeUsed = true refused: {NO_EVENT_MODE}"));
                     }
                     if n_required_intermediate_variables != 0 {
-                        return Err("requiredIntermediateVariables refused: providesIntermediateUpdate = false".into());
+                        return Err(format!("requiredIntermediateVariables refused: {NO_INTERMEDIATE_UPDATE}"));
                     }
                     match unsafe { c_str(resource_path) } {
                         Some(r) if !r.is_empty() => Ok((PathBuf::from(r), format!("resourcePath={r}"))),
@@ -510,7 +510,7 @@ macro_rules! export_fmi3 {
                 NO_CLOCKS => fmi3SetClock(_vr: *const Fmi3ValueReference, _nvr: usize, _values: *const Fmi3Clock);
                 NO_PER_ELEMENT_DEPENDENCIES => fmi3GetNumberOfVariableDependencies(_vr: Fmi3ValueReference, _n: *mut usize);
                 NO_PER_ELEMENT_DEPENDENCIES => fmi3GetVariableDependencies(_dependent: Fmi3ValueReference, _element_indices_of_dependent: *mut usize, _independents: *mut Fmi3ValueReference, _element_indices_of_independents: *mut usize, _dependency_kinds: *mut Fmi3DependencyKind, _n_dependencies: usize);
-                "providesAdjointDerivatives = false: use fmi3GetDirectionalDerivative" => fmi3GetAdjointDerivative(_unknowns: *const Fmi3ValueReference, _n_unknowns: usize, _knowns: *const Fmi3ValueReference, _n_knowns: usize, _seed: *const Fmi3Float64, _n_seed: usize, _sensitivity: *mut Fmi3Float64, _n_sensitivity: usize);
+                NO_ADJOINT_DERIVATIVES => fmi3GetAdjointDerivative(_unknowns: *const Fmi3ValueReference, _n_unknowns: usize, _knowns: *const Fmi3ValueReference, _n_knowns: usize, _seed: *const Fmi3Float64, _n_seed: usize, _sensitivity: *mut Fmi3Float64, _n_sensitivity: usize);
                 NO_STRUCTURAL_PARAMETERS => fmi3EnterConfigurationMode();
                 NO_STRUCTURAL_PARAMETERS => fmi3ExitConfigurationMode();
                 NO_CLOCKS => fmi3GetIntervalDecimal(_vr: *const Fmi3ValueReference, _nvr: usize, _intervals: *mut Fmi3Float64, _qualifiers: *mut Fmi3IntervalQualifier);

@@ -70,11 +70,14 @@ impl LogSink for CallbackSink {
 
 pub const NOT_MODEL_EXCHANGE: &str = "this FMU implements FMI 3.0 co-simulation only, not Model Exchange";
 pub const NOT_SCHEDULED_EXECUTION: &str = "this FMU implements FMI 3.0 co-simulation only, not Scheduled Execution";
-pub const NO_EVENT_MODE: &str = "this FMU has no event mode (hasEventMode = false)";
+// The refusals of capabilities the model description declares false come from its
+// declaration (variables.toml's [fmi3] table), so the message and the XML agree.
+pub const NO_EVENT_MODE: &str = super::HAS_EVENT_MODE_REFUSAL;
 pub const NO_CLOCKS: &str = "this FMU has no clocks";
 pub const NO_STRUCTURAL_PARAMETERS: &str = "this FMU has no structural parameters (no configuration mode)";
-pub const NO_PER_ELEMENT_DEPENDENCIES: &str =
-    "providesPerElementDependencies = false: the dependencies are the ModelStructure of modelDescription.xml";
+pub const NO_PER_ELEMENT_DEPENDENCIES: &str = super::PROVIDES_PER_ELEMENT_DEPENDENCIES_REFUSAL;
+pub const NO_INTERMEDIATE_UPDATE: &str = super::PROVIDES_INTERMEDIATE_UPDATE_REFUSAL;
+pub const NO_ADJOINT_DERIVATIVES: &str = super::PROVIDES_ADJOINT_DERIVATIVES_REFUSAL;
 
 pub fn refused(message: impl Into<String>) -> Error {
     Error::Refused(message.into())
