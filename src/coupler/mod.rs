@@ -4,6 +4,7 @@
 //! (`bindings`); this file holds what the kinds of binding mean, and the choices.
 #![deny(unsafe_code)]
 
+use crate::physics::draft_gear_law::{law_name, DraftGearState};
 use crate::physics::presets::BUILTIN_NAMES;
 use crate::physics::step::{self, bodies, Inputs, STATE_VALUES};
 use crate::physics::{
@@ -607,6 +608,12 @@ impl Model for Coupler {
         }
         w.u32(STATE_VALUES as u32);
         self.state.to_values().iter().for_each(|&v| w.f64(v));
+        // The draft-gear law's state, tagged with the law's name (its values depend on the law).
+        let gear = &self.state.gear;
+        w.str(gear.law_name());
+        let gear_values = gear.to_values();
+        w.u32(gear_values.len() as u32);
+        gear_values.iter().for_each(|&v| w.f64(v));
         w.bool(self.initialized);
         w.bool(self.connection.is_some());
     }
@@ -648,7 +655,12 @@ impl Model for Coupler {
         for v in values.iter_mut() {
             *v = r.f64().map_err(bad)?;
         }
-        m.state = ConnectionState::from_values(&values).map_err(bad)?;
+        let law = r.str().map_err(bad)?;
+        let n = r.u32().map_err(bad)?;
+        // Read one by one: a count beyond the bytes left is "truncated", not a large allocation.
+        let gear_values = (0..n).map(|_| r.f64()).collect::<Result<Vec<f64>, String>>().map_err(bad)?;
+        let gear = DraftGearState::from_values(&law, &gear_values).map_err(bad)?;
+        m.state = ConnectionState::from_values(&values, gear).map_err(bad)?;
         m.moving = m.input_rates.iter().any(|&d| d != 0.0);
         m.initialized = r.bool().map_err(bad)?;
         let built = r.bool().map_err(bad)?;
@@ -656,6 +668,17 @@ impl Model for Coupler {
         m.connection = None;
         if built {
             m.build()?;
+        }
+        // Initialized, the state is the connection's law's (before, initialization resets it).
+        if m.initialized {
+            let connection = m.connection.as_ref().ok_or_else(|| bad("initialized without a connection".into()))?;
+            if !connection.law().accepts(&m.state.gear) {
+                return Err(bad(format!(
+                    "holds a {} draft-gear state, the connection's law is {}",
+                    m.state.gear.law_name(),
+                    law_name(connection.law().model())
+                )));
+            }
         }
         Ok(m)
     }
@@ -694,6 +717,29 @@ mod tests {
         assert_eq!(names[2 * BODY_INPUTS - 1], "b.wz");
         let u: [f64; BODY_INPUTS] = std::array::from_fn(|k| k as f64);
         assert_eq!(BodyState::from_array(&u).to_array(), u);
+    }
+
+    /// A serialized state round-trips; one whose draft-gear state is of another law than the
+    /// connection's is refused by name (the law would otherwise be given a foreign state).
+    #[test]
+    fn a_serialized_state_of_another_draft_gear_law_is_refused() {
+        use crate::physics::FrictionGearState;
+        use crate::runtime::snapshot::{open, seal};
+        let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
+        let mut model = Coupler::instantiate(&resources).unwrap();
+        model.enter_initialization().unwrap();
+        model.exit_initialization().unwrap();
+        let decode = |m: &Coupler| {
+            let mut w = Writer::default();
+            m.encode(&mut w);
+            let sealed = seal(w, GUID);
+            model.decode(&mut open(&sealed, GUID).unwrap())
+        };
+        assert_eq!(decode(&model).unwrap().state, model.state);
+        let mut foreign = model.clone();
+        foreign.state.gear = DraftGearState::Friction(FrictionGearState::default());
+        let err = format!("{:?}", decode(&foreign).unwrap_err());
+        assert!(err.contains("holds a Friction draft-gear state, the connection's law is VelocityBand"), "{err}");
     }
 
     #[test]

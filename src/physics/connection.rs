@@ -4,8 +4,9 @@
 
 use super::angling::{FrictionResponse, FrictionState};
 use super::draft_gear::{GearResponse, SeriesGear};
+use super::draft_gear_law::{DraftGearLaw, DraftGearState};
 use super::dual::{dot, zeros, Dual, Scalar};
-use super::friction_gear::{DraftGearModel, FrictionGear, FrictionGearState};
+use super::friction_gear::DraftGearModel;
 use super::kinematics::{rod_3d, rod_followers, rod_planar, BodyState, Kinematics, PlanarBody, Rod};
 use super::presets::Preset;
 use nalgebra::Vector3;
@@ -130,8 +131,8 @@ impl fmt::Display for GeometryError {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ConnectionState {
     pub friction: [FrictionState; 2],
-    /// The Friction draft-gear law's committed state (unused by VelocityBand).
-    pub gear: FrictionGearState,
+    /// The draft-gear law's committed state (the variant of the connection's law).
+    pub gear: DraftGearState,
     /// Integral of the dissipated power \[J\].
     pub dissipated_energy_j: f64,
 }
@@ -227,8 +228,8 @@ impl Default for Loads<f64> {
 pub struct Connection {
     params: ConnectionParams,
     gear: SeriesGear,
-    /// Some: the Friction law (docs/model.md §2.2) on the series gear.
-    friction_gear: Option<FrictionGear>,
+    /// The chosen draft-gear law (docs/model.md §2) on the series gear.
+    law: DraftGearLaw,
 }
 
 /// The force laws on the rod, independent of how the rod's kinematics were found.
@@ -271,17 +272,10 @@ impl Connection {
                 "the draft gears' force-travel curves leave floating point (docs/model.md §2.3, §2.4): a stiffness too near zero or too large".into(),
             ));
         }
-        let friction_gear = match params.draft_gear_model {
-            DraftGearModel::VelocityBand => None,
-            DraftGearModel::Friction => Some(
-                FrictionGear::new(
-                    &gear,
-                    [0, 1].map(|i| params.sides[i].system.draft_gear.as_ref().map(|g| g.gear_stick_stiffness_n_per_m)),
-                )
-                .map_err(ParamError)?,
-            ),
-        };
-        Ok(Connection { params, gear, friction_gear })
+        let stick_stiffness_n_per_m =
+            [0, 1].map(|i| params.sides[i].system.draft_gear.as_ref().map(|g| g.gear_stick_stiffness_n_per_m));
+        let law = DraftGearLaw::new(params.draft_gear_model, &gear, stick_stiffness_n_per_m).map_err(ParamError)?;
+        Ok(Connection { params, gear, law })
     }
 
     pub fn params(&self) -> &ConnectionParams {
@@ -349,10 +343,11 @@ impl Connection {
         Ok(())
     }
 
-    /// The state at initialization: friction pairs released, referenced to the current angles.
+    /// The state at initialization: friction pairs released, referenced to the current angles;
+    /// the draft-gear law unloaded.
     pub fn initial_state(&self, a: &BodyState, b: &BodyState) -> Result<ConnectionState, GeometryError> {
         let rod = self.rod(a, b)?;
-        let mut state = ConnectionState::default();
+        let mut state = ConnectionState { gear: self.law.initial_state(), ..ConnectionState::default() };
         for i in 0..2 {
             state.friction[i].theta_ref_rad = rod.angle_rad[i];
         }
@@ -384,10 +379,7 @@ impl Connection {
     fn rod_loads<S: Scalar>(&self, state: &ConnectionState, rod: &Rod<S>) -> RodLoads<S> {
         // The ThroughGear bumps' compression goes into either law (§3.1).
         let (x, v) = self.gear_compression(rod);
-        let gear = match &self.friction_gear {
-            Some(law) => law.response(&self.gear, &state.gear, x, v),
-            None => self.gear.response(x, v),
-        };
+        let gear = self.law.response(&self.gear, &state.gear, x, v);
         let f = gear.force_n;
         let mut loads = Loads {
             coupler_force_n: f,
@@ -494,43 +486,43 @@ impl Connection {
         loads
     }
 
-    pub fn friction_gear(&self) -> Option<&FrictionGear> {
-        self.friction_gear.as_ref()
+    pub fn law(&self) -> &DraftGearLaw {
+        &self.law
     }
 
     /// The part of `loads.dissipated_power_w` whose energy a step integrates over time: all
-    /// of it except the Friction gear's, which `commit` computes exactly (docs/model.md §2.2).
+    /// of it except that of a draft-gear law that computes its own exactly in `commit`
+    /// (Friction, docs/model.md §2.2).
     #[inline]
     pub fn integrated_power_w(&self, loads: &Loads) -> f64 {
-        match self.friction_gear {
-            Some(_) => loads.dissipated_power_w - loads.gear.dissipated_power_w,
-            None => loads.dissipated_power_w,
+        if self.law.follows_path() {
+            loads.dissipated_power_w - loads.gear.dissipated_power_w
+        } else {
+            loads.dissipated_power_w
         }
     }
 
-    /// Moves the Friction gear's state to the gears' compression (`gear_compression`) along a
-    /// monotone path and adds the energy it dissipates; nothing for VelocityBand. A step whose
-    /// path turns calls this at points along it and at its end, then `commit_friction_pairs`.
+    /// Moves the draft-gear law's state to the gears' compression (`gear_compression`) along a
+    /// monotone path and adds the energy it dissipates (nothing for a law that does not follow
+    /// the path). A step whose path turns calls this at points along it and at its end, then
+    /// `commit_friction_pairs`.
     pub fn advance_gear(&self, state: &mut ConnectionState, compression_m: f64) {
-        if let Some(law) = &self.friction_gear {
-            state.dissipated_energy_j += law.advance(&self.gear, &mut state.gear, compression_m);
-        }
+        self.law.advance(&self.gear, &mut state.gear, compression_m, &mut state.dissipated_energy_j);
     }
 
     /// Commits the state at the end of a step whose end inputs gave `loads` with this `state`
     /// (a held step: the loads the outputs were read from): the friction states and the
-    /// Friction gear's state, which moves to the response in `loads` (the law is not evaluated
+    /// draft-gear law's state, which moves to the response in `loads` (the law is not evaluated
     /// again); adds the energy dissipated over the step: `integrated_j` (the integral of
-    /// `integrated_power_w`) plus the Friction gear's.
+    /// `integrated_power_w`) plus the law's own (Friction).
     pub fn commit(&self, state: &mut ConnectionState, loads: &Loads, integrated_j: f64) {
-        if let Some(law) = &self.friction_gear {
-            state.dissipated_energy_j += law.commit(&self.gear, &mut state.gear, loads.gear_compression_m, &loads.gear);
-        }
+        let (x, response) = (loads.gear_compression_m, &loads.gear);
+        self.law.commit(&self.gear, &mut state.gear, x, response, &mut state.dissipated_energy_j);
         self.commit_friction_pairs(state, loads, integrated_j);
     }
 
     /// Commits the friction pairs to the end of a step whose end inputs gave `loads` and adds
-    /// `integrated_j`; the Friction gear is not moved (a step whose path turns moves it with
+    /// `integrated_j`; the draft-gear law's state is not moved (a step whose path turns moves it with
     /// `advance_gear`, then commits this).
     pub fn commit_friction_pairs(&self, state: &mut ConnectionState, loads: &Loads, integrated_j: f64) {
         for i in 0..2 {

@@ -2,6 +2,7 @@
 //! rigid impact and the rate-saturated hysteresis band; series combination of the two sides.
 
 use super::curve::Curve;
+use super::draft_gear_law::LawState;
 use super::dual::{Dual, Scalar};
 
 /// One draft gear as the parameter files describe it. Travel s is measured from the end of
@@ -238,6 +239,41 @@ impl SeriesGear {
         let dx = self.response(Dual::new(x, 1.0), Dual::new(v, 0.0)).force_n.eps;
         let dv = self.response(Dual::new(x, 0.0), Dual::new(v, 1.0)).force_n.eps;
         (dx, dv)
+    }
+}
+
+/// The VelocityBand draft-gear law (docs/model.md §2.1, the paper's): the series gear's mean
+/// curve plus a rate-saturated hysteresis band. It has no state: the force is a function of
+/// (x, v), and a step integrates its dissipated power over time (docs/model.md §6).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct VelocityBand;
+
+impl VelocityBand {
+    /// F at compression x and rate v: the series gear's band law.
+    #[inline(always)]
+    pub fn response<S: Scalar>(&self, series: &SeriesGear, x: S, v: S) -> GearResponse<S> {
+        series.response(x, v)
+    }
+}
+
+/// The VelocityBand law's committed state: none (no values).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct VelocityBandState;
+
+impl LawState for VelocityBandState {
+    const VALUE_NAMES: &'static [&'static str] = &[];
+
+    fn to_values(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    fn from_values(_: &[f64]) -> Result<Self, String> {
+        Ok(VelocityBandState)
+    }
+
+    #[inline]
+    fn is_finite(&self) -> bool {
+        true
     }
 }
 

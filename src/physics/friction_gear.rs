@@ -9,6 +9,7 @@
 
 use super::curve::Curve;
 use super::draft_gear::{GearResponse, SeriesGear};
+use super::draft_gear_law::LawState;
 use super::dual::Scalar;
 
 /// Which law the draft gears of a connection follow.
@@ -29,6 +30,28 @@ pub struct FrictionGearState {
     pub force_n: f64,
     pub travel_m: f64,
     pub sign: f64,
+}
+
+impl LawState for FrictionGearState {
+    const VALUE_NAMES: &'static [&'static str] = &["force_n", "travel_m", "sign"];
+
+    fn to_values(&self) -> Vec<f64> {
+        vec![self.force_n, self.travel_m, self.sign]
+    }
+
+    /// Checked: force and travel >= 0, the side -1, 0 or 1.
+    fn from_values(values: &[f64]) -> Result<Self, String> {
+        let state = FrictionGearState { force_n: values[0], travel_m: values[1], sign: values[2] };
+        if state.force_n < 0.0 || state.travel_m < 0.0 || ![-1.0, 0.0, 1.0].contains(&state.sign) {
+            return Err(format!("{state:?} is not a committed state (force and travel >= 0, sign -1, 0 or 1)"));
+        }
+        Ok(state)
+    }
+
+    #[inline]
+    fn is_finite(&self) -> bool {
+        self.force_n.is_finite() && self.travel_m.is_finite() && self.sign.is_finite()
+    }
 }
 
 /// The connection's Friction law, built on its series gear (curves, slack, travel split).

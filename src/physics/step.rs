@@ -1,11 +1,12 @@
 //! The step over a communication interval (docs/model.md §6): the inputs held, or moved
 //! linearly along their first time derivatives; the friction states committed at the end and
-//! the dissipated energy integrated along the path. Also the committed state as a flat list
-//! of numbers, for FMU states and their serialization.
+//! the dissipated energy integrated along the path. Also the committed state as numbers, for
+//! FMU states and their serialization: the connection's own here, the draft-gear law's by the
+//! law (`DraftGearState::to_values`).
 
 use super::angling::FrictionState;
 use super::connection::{Connection, ConnectionState, GeometryError, Loads};
-use super::friction_gear::FrictionGearState;
+use super::draft_gear_law::DraftGearState;
 use super::kinematics::{BodyState, BODY_INPUTS};
 
 /// The inputs of both bodies (a then b, each in `BodyState::to_array` order).
@@ -55,9 +56,10 @@ pub fn step(
     let (a, b) = bodies(&end_inputs);
     let end = connection.loads(&s0, &a, &b)?;
     let mut s1 = s0;
-    // The Friction gear follows the path (exact where it is monotone between the points); `end`
-    // holds its response from s0, not from where the path took it, so it is evaluated again.
-    if connection.friction_gear().is_some() {
+    // A stateful draft-gear law (Friction) follows the path (exact where it is monotone between
+    // the points); `end` holds its response from s0, not from where the path took it, so it is
+    // evaluated again.
+    if connection.law().follows_path() {
         for k in 1..GEAR_PATH_POINTS {
             let (a, b) = bodies(&at(h * k as f64 / GEAR_PATH_POINTS as f64));
             connection.advance_gear(&mut s1, connection.gear_compression(&connection.rod(&a, &b)?).0);
@@ -72,14 +74,14 @@ pub fn step(
 
 /// The state a step ends in, refused if not finite (it could be neither output nor restored).
 fn finite(s: ConnectionState) -> Result<ConnectionState, GeometryError> {
-    if s.to_values().iter().all(|v| v.is_finite()) {
+    if s.is_finite() {
         Ok(s)
     } else {
         Err(GeometryError::Overflow)
     }
 }
 
-/// Points at which an interpolating step moves the Friction gear along its path (the path of
+/// Points at which an interpolating step moves a stateful draft-gear law along its path (the path of
 /// linearly extrapolated inputs turns at most rarely within a step).
 const GEAR_PATH_POINTS: usize = 8;
 
@@ -117,31 +119,21 @@ fn adaptive_simpson(
 }
 
 /// Number of values in `ConnectionState::to_values`.
-pub const STATE_VALUES: usize = 10;
+pub const STATE_VALUES: usize = 7;
 
 impl ConnectionState {
-    /// The committed state as numbers: s, z and theta_ref of each friction pair, the Friction
-    /// gear's force, travel and side, the energy. A field added to the state is added here and
-    /// in `from_values`; FMU states and their serialization carry it from there.
+    /// The connection's own committed state as numbers: s, z and theta_ref of each friction
+    /// pair, the energy (the draft-gear law's state is the law's: `DraftGearState::to_values`).
+    /// A field added to the state is added here and in `from_values`; FMU states and their
+    /// serialization carry it from there.
     pub fn to_values(&self) -> [f64; STATE_VALUES] {
-        let ([fa, fb], g) = (self.friction, self.gear);
-        [
-            fa.s,
-            fa.elastic_m,
-            fa.theta_ref_rad,
-            fb.s,
-            fb.elastic_m,
-            fb.theta_ref_rad,
-            g.force_n,
-            g.travel_m,
-            g.sign,
-            self.dissipated_energy_j,
-        ]
+        let [fa, fb] = self.friction;
+        [fa.s, fa.elastic_m, fa.theta_ref_rad, fb.s, fb.elastic_m, fb.theta_ref_rad, self.dissipated_energy_j]
     }
 
-    /// The state from `to_values`, checked: finite, |s| <= 1, gear force and travel >= 0 and
-    /// its side -1, 0 or 1, energy >= 0.
-    pub fn from_values(v: &[f64]) -> Result<ConnectionState, String> {
+    /// The state from `to_values` and the draft-gear law's state, checked: finite, |s| <= 1,
+    /// energy >= 0.
+    pub fn from_values(v: &[f64], gear: DraftGearState) -> Result<ConnectionState, String> {
         if v.len() != STATE_VALUES {
             return Err(format!("a connection state has {STATE_VALUES} values, got {}", v.len()));
         }
@@ -154,42 +146,48 @@ impl ConnectionState {
             }
             Ok(FrictionState { s: v[k], elastic_m: v[k + 1], theta_ref_rad: v[k + 2] })
         };
-        let gear = FrictionGearState { force_n: v[6], travel_m: v[7], sign: v[8] };
-        if gear.force_n < 0.0 || gear.travel_m < 0.0 || ![-1.0, 0.0, 1.0].contains(&gear.sign) {
-            return Err(format!("draft gear state {gear:?} is not a committed state"));
+        if v[6] < 0.0 {
+            return Err(format!("dissipated energy {} J is negative", v[6]));
         }
-        if v[9] < 0.0 {
-            return Err(format!("dissipated energy {} J is negative", v[9]));
-        }
-        Ok(ConnectionState { friction: [pair(0)?, pair(3)?], gear, dissipated_energy_j: v[9] })
+        Ok(ConnectionState { friction: [pair(0)?, pair(3)?], gear, dissipated_energy_j: v[6] })
+    }
+
+    /// Every value of the state finite, the law's included.
+    #[inline]
+    pub fn is_finite(&self) -> bool {
+        self.to_values().iter().all(|v| v.is_finite()) && self.gear.is_finite()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::{ConnectionParams, Preset};
+    use crate::physics::{ConnectionParams, FrictionGearState, Preset};
 
     #[test]
     fn state_values_round_trip_and_are_checked() {
+        let gear = DraftGearState::Friction(FrictionGearState { force_n: 3e5, travel_m: 0.02, sign: -1.0 });
         let s = ConnectionState {
             friction: [
                 FrictionState { s: 0.25, elastic_m: 2e-5, theta_ref_rad: -0.01 },
                 FrictionState { s: -1.0, elastic_m: -1e-5, theta_ref_rad: 0.02 },
             ],
-            gear: FrictionGearState { force_n: 3e5, travel_m: 0.02, sign: -1.0 },
+            gear,
             dissipated_energy_j: 12.5,
         };
-        assert_eq!(ConnectionState::from_values(&s.to_values()).unwrap(), s);
+        assert_eq!(ConnectionState::from_values(&s.to_values(), gear).unwrap(), s);
+        assert!(s.is_finite());
         let mut v = s.to_values();
         v[3] = 1.5;
-        assert!(ConnectionState::from_values(&v).unwrap_err().contains("outside"));
+        assert!(ConnectionState::from_values(&v, gear).unwrap_err().contains("outside"));
         v[3] = f64::NAN;
-        assert!(ConnectionState::from_values(&v).unwrap_err().contains("not finite"));
+        assert!(ConnectionState::from_values(&v, gear).unwrap_err().contains("not finite"));
         let mut v = s.to_values();
-        v[8] = 0.5;
-        assert!(ConnectionState::from_values(&v).unwrap_err().contains("draft gear state"));
-        assert!(ConnectionState::from_values(&v[..4]).is_err());
+        v[6] = -1.0;
+        assert!(ConnectionState::from_values(&v, gear).unwrap_err().contains("negative"));
+        assert!(ConnectionState::from_values(&v[..4], gear).is_err());
+        let infinite = DraftGearState::Friction(FrictionGearState { force_n: f64::INFINITY, travel_m: 0.0, sign: 1.0 });
+        assert!(!ConnectionState { gear: infinite, ..s }.is_finite());
     }
 
     #[test]

@@ -165,10 +165,11 @@ fn random_pair(rng: &mut Rng, conn: &Connection, draw: Draw) -> (BodyState, Body
     (a, b)
 }
 
-/// A friction state near the current angles, so that some pairs stick and some slip.
-fn random_friction(rng: &mut Rng, rod: &kinematics::Rod) -> ConnectionState {
+/// A friction state near the current angles, so that some pairs stick and some slip; the
+/// connection's draft-gear law unloaded.
+fn random_friction(rng: &mut Rng, conn: &Connection, rod: &kinematics::Rod) -> ConnectionState {
     let stick_angle = 1e-4 / 0.13;
-    let mut state = ConnectionState::default();
+    let mut state = ConnectionState { gear: conn.law().initial_state(), ..ConnectionState::default() };
     for i in 0..2 {
         let s = rng.uniform(-0.99, 0.99);
         state.friction[i] = FrictionState {
@@ -334,7 +335,7 @@ fn mechanics_at_random_3d_states() {
         for _ in 0..20_000 {
             let (a, b) = random_pair(&mut rng, &conn, WIDE);
             let rod = conn.rod(&a, &b).unwrap();
-            let state = random_friction(&mut rng, &rod);
+            let state = random_friction(&mut rng, &conn, &rod);
             let loads = conn.loads(&state, &a, &b).unwrap();
             let [fa, fb] = loads.force_n;
             assert_eq!(fa, -fb, "action != reaction");
@@ -487,7 +488,7 @@ fn three_d_path_equals_planar_path_for_planar_states() {
             let (a, b) = (pa.to_body_state(), pb.to_body_state());
             assert_eq!((a, b), (a3, b3));
             let rod = conn.rod(&a, &b).unwrap();
-            let state = random_friction(&mut rng, &rod);
+            let state = random_friction(&mut rng, &conn, &rod);
             let l3 = conn.loads(&state, &a, &b).unwrap();
             let lp = conn.loads_planar(&state, &pa, &pb);
             let mut cmp = |what: &'static str, x: f64, y: f64, scale: f64| {
@@ -552,7 +553,7 @@ fn check_rigid_motion(seed: u64, draw_motion: impl Fn(&mut Rng) -> (Rotation3<f6
         for _ in 0..5_000 {
             let (a, b) = random_pair(&mut rng, &conn, WIDE);
             let rod = conn.rod(&a, &b).unwrap();
-            let state = random_friction(&mut rng, &rod);
+            let state = random_friction(&mut rng, &conn, &rod);
             let before = conn.loads(&state, &a, &b).unwrap();
             let (q, t) = draw_motion(&mut rng);
             let after = conn.loads(&state, &moved(&a, &q, &t), &moved(&b, &q, &t)).unwrap();
@@ -1050,7 +1051,7 @@ fn check_jacobian(conn: &Connection, seed: u64, states: usize, stats: &mut Jacob
         assert!(drawn <= 10 * states, "too many states near kinks: {:?}", stats.rejected);
         let (a, b) = random_pair(&mut rng, conn, draw);
         let rod = conn.rod(&a, &b).unwrap();
-        let state = random_friction(&mut rng, &rod);
+        let state = random_friction(&mut rng, conn, &rod);
         let values = conn.loads(&state, &a, &b).unwrap();
         let mut dirs: Vec<(String, [f64; INPUTS])> = (0..INPUTS)
             .map(|k| (format!("unit {k}"), std::array::from_fn(|j| if j == k { 1.0 } else { 0.0 })))
@@ -1207,7 +1208,7 @@ fn dual_values_equal_the_f64_path_exactly() {
         for k in 0..400 {
             let (a, b) = random_pair(&mut rng, &conn, if k % 2 == 0 { WIDE } else { wide });
             let rod = conn.rod(&a, &b).unwrap();
-            let state = random_friction(&mut rng, &rod);
+            let state = random_friction(&mut rng, &conn, &rod);
             let d: [f64; INPUTS] = std::array::from_fn(|_| rng.uniform(-1.0, 1.0));
             let (da, db) = bodies(&d);
             let (values, _) = conn.loads_derivative(&state, &a, &b, &da, &db).unwrap();
@@ -1251,7 +1252,7 @@ fn every_law_and_kinematics_balances_at_random_3d_states() {
         for _ in 0..2_000 {
             let (a, b) = random_pair(&mut rng, &conn, WIDE);
             let rod = conn.rod(&a, &b).unwrap();
-            let state = random_friction(&mut rng, &rod);
+            let state = random_friction(&mut rng, &conn, &rod);
             let loads = conn.loads(&state, &a, &b).unwrap();
             let [fa, fb] = loads.force_n;
             assert_eq!(fa, -fb, "{label}: action != reaction");
@@ -1299,7 +1300,7 @@ fn the_loads_do_the_work_of_the_gears_and_angling_elements() {
         for _ in 0..2_000 {
             let (a, b) = random_pair(&mut rng, &conn, draw);
             let rod = conn.rod(&a, &b).unwrap();
-            let state = random_friction(&mut rng, &rod);
+            let state = random_friction(&mut rng, &conn, &rod);
             let l = conn.loads(&state, &a, &b).unwrap();
             let bodies = [a, b];
             let body_power: f64 = (0..2)
@@ -1530,7 +1531,7 @@ fn followers_reduce_to_fixed_pivots_without_gear_travel() {
                     };
                     let (a, b) = random_pair(&mut rng, &fixed, draw);
                     let rod = fixed.rod(&a, &b).unwrap();
-                    let state = random_friction(&mut rng, &rod);
+                    let state = random_friction(&mut rng, &fixed, &rod);
                     let l = followers.loads(&state, &a, &b).unwrap();
                     assert_eq!(l, fixed.loads(&state, &a, &b).unwrap(), "{na}+{nb} {shoulder:?}/{friction:?}");
                     if draw.planar {

@@ -5,7 +5,10 @@
 //! their IEEE bits, so a round trip is bit-identical.
 
 pub const MAGIC: &[u8; 8] = b"CDGSTATE";
-pub const VERSION: u32 = 2;
+/// The payload's layout (the model's `encode`); raised whenever it changes, so that a state
+/// of another layout is refused by its version, not misread. 3: the draft-gear law's state
+/// tagged with its law.
+pub const VERSION: u32 = 3;
 
 #[derive(Default)]
 pub struct Writer {
@@ -132,4 +135,31 @@ pub fn open<'a>(bytes: &'a [u8], token: &str) -> Result<Reader<'a>, String> {
         return Err("serialized FMU state is corrupt (checksum mismatch)".into());
     }
     Ok(Reader { bytes: payload, at: 0 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_state_of_another_version_or_model_is_refused_by_name() {
+        let payload = || {
+            let mut w = Writer::default();
+            w.f64(1.5);
+            w
+        };
+        let sealed = seal(payload(), "token");
+        assert_eq!(open(&sealed, "token").and_then(|mut r| r.f64()), Ok(1.5));
+        let mut older = sealed.clone();
+        older[8..12].copy_from_slice(&(VERSION - 1).to_le_bytes());
+        let err = open(&older, "token").err().expect("refused");
+        assert_eq!(
+            err,
+            format!("serialized FMU state version {} is not supported (this FMU writes {VERSION})", VERSION - 1)
+        );
+        let err = open(&sealed, "another").err().expect("refused");
+        assert!(err.contains("from another model"), "{err}");
+        let err = open(b"NOTSTATE", "token").err().expect("refused");
+        assert!(err.contains("bad magic"), "{err}");
+    }
 }
