@@ -478,3 +478,6 @@ mod tests {
         assert_eq!(elastic.commit(&released, 1e-2).elastic_m, 0.0);
     }
 }
+
+#[cfg(test)]
+mod connection_tests;

@@ -546,3 +546,9 @@ impl Connection {
         Ok(loads)
     }
 }
+
+#[cfg(test)]
+mod tests;
+
+#[cfg(test)]
+mod jacobian_tests;

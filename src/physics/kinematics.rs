@@ -462,3 +462,6 @@ mod tests {
         assert_eq!((lifted.yaw.re, lifted.yaw.eps, lifted.roll.eps), (5.5, 1.0, 0.0));
     }
 }
+
+#[cfg(test)]
+mod connection_tests;

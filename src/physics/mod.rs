@@ -24,8 +24,5 @@ pub use friction_gear::{DraftGearModel, FrictionGear, FrictionGearState};
 pub use kinematics::{BodyState, Kinematics, PlanarBody};
 pub use presets::{Preset, PresetError};
 pub use stability::StabilityInputs;
-
-// The tests sample angles in (-3.14, 3.14): a range, not an approximation of pi.
-#[allow(clippy::approx_constant)]
 #[cfg(test)]
-mod tests;
+mod test_support;

@@ -265,3 +265,6 @@ mod tests {
         assert!((e - 1e5 * h * h * h / 3.0).abs() < 1e-9 && calls.get() < 100, "{e} {}", calls.get());
     }
 }
+
+#[cfg(test)]
+mod energy_tests;
