@@ -65,10 +65,7 @@ fn foreign_state(law: DraftGearModel, state: &DraftGearState) -> ! {
 /// The name of a law: its item in the `DraftGearModel` enumeration of variables.toml, and the
 /// tag of its state in a serialized FMU state.
 pub fn law_name(model: DraftGearModel) -> &'static str {
-    match model {
-        DraftGearModel::VelocityBand => "VelocityBand",
-        DraftGearModel::Friction => "Friction",
-    }
+    model.name()
 }
 
 impl DraftGearLaw {
@@ -196,12 +193,10 @@ impl DraftGearState {
 
     /// The state of the law named `law` from its `to_values`, checked.
     pub fn from_values(law: &str, values: &[f64]) -> Result<DraftGearState, String> {
-        if law == law_name(DraftGearModel::VelocityBand) {
-            Ok(DraftGearState::VelocityBand(checked(law, values)?))
-        } else if law == law_name(DraftGearModel::Friction) {
-            Ok(DraftGearState::Friction(checked(law, values)?))
-        } else {
-            Err(format!("a draft-gear state of an unknown law `{law}`"))
+        match DraftGearModel::from_name(law) {
+            Some(DraftGearModel::VelocityBand) => Ok(DraftGearState::VelocityBand(checked(law, values)?)),
+            Some(DraftGearModel::Friction) => Ok(DraftGearState::Friction(checked(law, values)?)),
+            None => Err(format!("a draft-gear state of an unknown law `{law}`")),
         }
     }
 
@@ -230,12 +225,15 @@ fn checked<T: LawState>(law: &str, values: &[f64]) -> Result<T, String> {
 mod tests {
     use super::*;
 
-    const MODELS: [DraftGearModel; 2] = [DraftGearModel::VelocityBand, DraftGearModel::Friction];
-
     #[test]
-    fn law_names_are_the_items_of_the_choice() {
-        let names: Vec<&str> = MODELS.iter().map(|&m| law_name(m)).collect();
-        assert_eq!(names, crate::variables::DRAFTGEARMODEL_ITEMS);
+    fn every_law_is_built_from_its_choice_and_starts_in_its_own_state() {
+        let series = SeriesGear::new(0.01, None, None, 1e8);
+        for model in DraftGearModel::ALL {
+            let law = DraftGearLaw::new(model, &series, [None, None]).unwrap();
+            assert_eq!(law.model(), model);
+            assert!(law.accepts(&law.initial_state()));
+            assert_eq!(law.initial_state().law_name(), model.name());
+        }
     }
 
     #[test]
