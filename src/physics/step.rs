@@ -213,8 +213,8 @@ mod tests {
     #[test]
     fn an_overflowing_extrapolation_is_an_error_not_a_panic() {
         use crate::physics::{DraftGearModel, Kinematics};
-        for kinematics in [Kinematics::FixedPivots, Kinematics::Followers] {
-            for model in [DraftGearModel::VelocityBand, DraftGearModel::Friction] {
+        for kinematics in Kinematics::ALL {
+            for model in DraftGearModel::ALL {
                 let mut params = ConnectionParams::symmetric(&Preset::builtin("DFC_E100").unwrap());
                 (params.kinematics, params.draft_gear_model) = (kinematics, model);
                 let conn = Connection::new(params).unwrap();

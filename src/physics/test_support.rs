@@ -18,12 +18,6 @@ use nalgebra::{Rotation3, Vector3};
 pub(crate) const KINDS: [(&str, &str); 4] =
     [("DFC_E100", "DFC_E100"), ("QKX100_13A", "QKX100_13A"), ("DFC_E100", "QKX100_13A"), ("QKX100_13A", "Rigid")];
 
-pub(crate) const SHOULDER_MODELS: [ShoulderModel; 3] =
-    [ShoulderModel::Continuous, ShoulderModel::AsPrinted, ShoulderModel::ThroughGear];
-pub(crate) const FRICTION_MODELS: [FrictionModel; 3] =
-    [FrictionModel::StickSlip, FrictionModel::AsPrinted, FrictionModel::ElasticSlip];
-pub(crate) const ALL_KINEMATICS: [Kinematics; 2] = [Kinematics::FixedPivots, Kinematics::Followers];
-
 /// Every connection kind with every combination of the shoulder and friction laws, both
 /// draft-gear laws and the given kinematics.
 pub(crate) fn connections_with_all_laws(
@@ -32,10 +26,10 @@ pub(crate) fn connections_with_all_laws(
 ) -> Vec<(String, Connection)> {
     let mut out = Vec::new();
     for (na, nb) in kinds {
-        for shoulder in SHOULDER_MODELS {
-            for friction in FRICTION_MODELS {
+        for shoulder in ShoulderModel::ALL {
+            for friction in FrictionModel::ALL {
                 for &kin in kinematics {
-                    for gear in [DraftGearModel::VelocityBand, DraftGearModel::Friction] {
+                    for gear in DraftGearModel::ALL {
                         let conn = with_gear_law(connection_with(na, nb, shoulder, friction, kin), gear);
                         out.push((format!("{na}+{nb} {shoulder:?}/{friction:?}/{kin:?}/{gear:?}"), conn));
                     }

@@ -383,7 +383,7 @@ fn jacobian_matches_finite_differences_at_random_3d_states() {
 fn dual_values_equal_the_f64_path_exactly() {
     let mut rng = Rng::new(91);
     let wide = Draw { planar: false, yaw_amp: 0.06, compression: (-0.3, 0.3) };
-    for (label, conn) in connections_with_all_laws(KINDS.into_iter().chain([("Rigid", "Rigid")]), &ALL_KINEMATICS) {
+    for (label, conn) in connections_with_all_laws(KINDS.into_iter().chain([("Rigid", "Rigid")]), &Kinematics::ALL) {
         for k in 0..400 {
             let (a, b) = random_pair(&mut rng, &conn, if k % 2 == 0 { WIDE } else { wide });
             let rod = conn.rod(&a, &b).unwrap();

@@ -340,7 +340,7 @@ fn near_vertical_rod_is_impossible_geometry() {
 #[test]
 fn every_law_and_kinematics_balances_at_random_3d_states() {
     let mut rng = Rng::new(101);
-    for (label, conn) in connections_with_all_laws(KINDS, &ALL_KINEMATICS) {
+    for (label, conn) in connections_with_all_laws(KINDS, &Kinematics::ALL) {
         let mut moved = 0;
         for _ in 0..2_000 {
             let (a, b, rod, loads) = random_loads(&mut rng, &conn);

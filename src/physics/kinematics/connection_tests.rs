@@ -21,7 +21,7 @@ fn check_rates(general: bool, seed: u64) {
     let mut rng = Rng::new(seed);
     let dt = 1e-4;
     for (na, nb) in KINDS {
-        for kin in ALL_KINEMATICS {
+        for kin in Kinematics::ALL {
             let conn = connection_with(na, nb, ShoulderModel::Continuous, FrictionModel::StickSlip, kin);
             for _ in 0..5_000 {
                 let (mut a, mut b) = random_pair(&mut rng, &conn, WIDE);
@@ -94,8 +94,8 @@ fn followers_reduce_to_fixed_pivots_without_gear_travel() {
     let slack = Draw { compression: (-0.0049, 0.0049), ..WIDE };
     let planar_slack = Draw { planar: true, ..slack };
     for (na, nb) in KINDS.into_iter().chain([("Rigid", "Rigid")]) {
-        for shoulder in SHOULDER_MODELS {
-            for friction in FRICTION_MODELS {
+        for shoulder in ShoulderModel::ALL {
+            for friction in FrictionModel::ALL {
                 let fixed = connection_with(na, nb, shoulder, friction, Kinematics::FixedPivots);
                 let followers = connection_with(na, nb, shoulder, friction, Kinematics::Followers);
                 let rigid = na == "Rigid" && nb == "Rigid";

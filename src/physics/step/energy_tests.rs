@@ -157,7 +157,7 @@ fn the_loads_do_the_work_of_the_gears_and_angling_elements() {
     let mut rng = Rng::new(102);
     let draw = Draw { planar: true, ..WIDE };
     let mut through_gear_states = 0;
-    for (label, conn) in connections_with_all_laws(KINDS, &ALL_KINEMATICS) {
+    for (label, conn) in connections_with_all_laws(KINDS, &Kinematics::ALL) {
         for _ in 0..2_000 {
             let (a, b) = random_pair(&mut rng, &conn, draw);
             let rod = conn.rod(&a, &b).unwrap();
@@ -268,7 +268,7 @@ fn closed_cycles_never_create_energy_with_the_paper_mechanism() {
     ];
     let mut rng = Rng::new(103);
     for (na, nb, shoulder, friction, kin) in cases {
-        for gear in [DraftGearModel::VelocityBand, DraftGearModel::Friction] {
+        for gear in DraftGearModel::ALL {
             let conn = with_gear_law(connection_with(na, nb, shoulder, friction, kin), gear);
             // Side b's free angle: the yaw range crosses it.
             let yaw_scale = if nb == "DFC_E100" { 5f64.to_radians() } else { 0.3f64.to_radians() };
