@@ -26,8 +26,7 @@ macro_rules! export_fmi2 {
             use $crate::runtime::c_args::{c_str, free_state, slice, slice_mut};
             use $crate::runtime::c_glue;
             use $crate::runtime::uri::resource_path;
-            use $crate::runtime::{Error, Instance, Model, Outcome, StateSet};
-            use $crate::variables::Causality;
+            use $crate::runtime::{Causality, Error, Instance, Model, Outcome, StateSet};
             use std::os::raw::{c_char, c_int};
 
             type Fmu = Instance<super::Fmi2Model>;

@@ -3,7 +3,11 @@
 //! which one spoke.
 
 use super::Status;
-use crate::variables::LOG_CATEGORIES;
+
+/// The log categories of the runtime, by [`Category`]: every model's description declares
+/// exactly these (modelDescription/variables.toml does for the coupler; a test checks).
+pub const LOG_CATEGORIES: [&str; 5] =
+    ["logStatusWarning", "logStatusDiscard", "logStatusError", "logStatusFatal", "logCalls"];
 
 /// Index of a category in LOG_CATEGORIES.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -82,5 +86,13 @@ impl Logger {
     #[inline]
     pub fn logs_calls(&self) -> bool {
         self.enabled[Category::Calls as usize]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_coupler_declares_the_runtime_categories() {
+        assert_eq!(crate::variables::LOG_CATEGORIES, super::LOG_CATEGORIES);
     }
 }

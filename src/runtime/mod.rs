@@ -6,7 +6,8 @@
 //!
 //! # Exporting a model as an FMU
 //! 1. Implement [`Model`] (values by value reference, life cycle, derivatives, encoding of the
-//!    state; its description: instantiation tokens, Real variables, FMI 3.0 layout).
+//!    state; its description: instantiation tokens, Real variables ([`VarInfo`]), FMI 3.0
+//!    layout). Integers, Booleans, Strings and the FMI 3.0 layout default to none.
 //! 2. In the model's cdylib crate, depending on this one with `default-features = false` (the
 //!    features `fmi2`/`fmi3` export this crate's own model): `export_fmi2!(crate::MyModel);`
 //!    or `export_fmi3!(crate::MyModel);`, one per binary (each defines the `#[no_mangle]`
@@ -48,11 +49,11 @@ pub mod logging;
 pub mod snapshot;
 pub mod uri;
 
+/// The description of a variable, for any model (defined beside the coupler's generated table).
+pub use crate::variables::{Causality, Range, VarInfo};
 pub use instance::{Instance, Snapshot, State, StateNames, StateSet};
-pub use logging::{Category, LogSink, Logger};
+pub use logging::{Category, LogSink, Logger, LOG_CATEGORIES};
 pub use snapshot::{Reader, Writer};
-
-use crate::variables::VarInfo;
 use std::path::Path;
 
 /// The status of a call, common to FMI 2.0 and 3.0 (each skin maps it to its C enum).
@@ -167,8 +168,8 @@ pub trait Model: Clone {
     /// The model's identity: a serialized state must carry it, and the FMI 2.0 skin checks
     /// the fmuGUID of instantiation against it.
     const INSTANTIATION_TOKEN: &'static str;
-    /// The instantiationToken of the FMI 3.0 model description.
-    const FMI3_INSTANTIATION_TOKEN: &'static str;
+    /// The instantiationToken of the FMI 3.0 model description (by default the same token).
+    const FMI3_INSTANTIATION_TOKEN: &'static str = Self::INSTANTIATION_TOKEN;
 
     /// A new model from the FMU's resources folder.
     fn instantiate(resources: &Path) -> Result<Self, Error>;
@@ -176,17 +177,29 @@ pub trait Model: Clone {
     /// What the model description says of a Real variable (None: no such value reference).
     fn real_variable(vr: u32) -> Option<&'static VarInfo<f64>>;
     /// The variable an FMI 3.0 value reference designates (FMI 3.0 numbers all variables in
-    /// one space, this runtime by type: the model's layout maps one onto the other).
-    fn fmi3_variable(vr: u32) -> Option<Fmi3Variable>;
+    /// one space, this runtime by type: the model's layout maps one onto the other). None by
+    /// default: a model exported through FMI 2.0 only.
+    fn fmi3_variable(_vr: u32) -> Option<Fmi3Variable> {
+        None
+    }
 
     /// Reals by value reference; outputs for the inputs now set.
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Outcome, Error>;
     fn set_reals(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), Error>;
-    /// Integers (choices, as their 1-based codes).
-    fn get_integers(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), Error>;
-    fn set_integers(&mut self, vrs: &[u32], values: &[i32], phase: Phase) -> Result<(), Error>;
-    fn get_string(&mut self, vr: u32) -> Result<&str, Error>;
-    fn set_string(&mut self, vr: u32, value: &str, phase: Phase) -> Result<(), Error>;
+    /// Integers (choices, as their 1-based codes): none by default.
+    fn get_integers(&mut self, vrs: &[u32], _values: &mut [i32]) -> Result<(), Error> {
+        no_such_variable("Integer", vrs)
+    }
+    fn set_integers(&mut self, vrs: &[u32], _values: &[i32], _phase: Phase) -> Result<(), Error> {
+        no_such_variable("Integer", vrs)
+    }
+    /// Strings: none by default.
+    fn get_string(&mut self, vr: u32) -> Result<&str, Error> {
+        Err(Error::Refused(format!("unknown String value reference {vr}")))
+    }
+    fn set_string(&mut self, vr: u32, _value: &str, _phase: Phase) -> Result<(), Error> {
+        Err(Error::Refused(format!("unknown String value reference {vr}")))
+    }
     /// Booleans: none by default.
     fn get_booleans(&mut self, vrs: &[u32], _values: &mut [bool]) -> Result<(), Error> {
         no_such_variable("Boolean", vrs)
