@@ -5,7 +5,7 @@
 #![deny(unsafe_code)]
 
 use crate::choices::SystemKind;
-use crate::physics::draft_gear_law::{law_name, DraftGearState};
+use crate::physics::draft_gear_law::DraftGearState;
 use crate::physics::step::{self, bodies, Inputs, STATE_VALUES};
 use crate::physics::{
     AnglingMechanism, Connection, ConnectionParams, ConnectionState, DraftGearModel, FrictionModel, GeometryError,
@@ -700,7 +700,7 @@ impl Model for Coupler {
                 return Err(bad(format!(
                     "holds a {} draft-gear state, the connection's law is {}",
                     m.state.gear.law_name(),
-                    law_name(connection.law().model())
+                    connection.law().model().name()
                 )));
             }
         }

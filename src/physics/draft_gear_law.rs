@@ -59,13 +59,7 @@ impl Default for DraftGearState {
 #[cold]
 #[inline(never)]
 fn foreign_state(law: DraftGearModel, state: &DraftGearState) -> ! {
-    panic!("the {} draft-gear law was given a state of the {} law", law_name(law), state.law_name())
-}
-
-/// The name of a law: its item in the `DraftGearModel` enumeration of variables.toml, and the
-/// tag of its state in a serialized FMU state.
-pub fn law_name(model: DraftGearModel) -> &'static str {
-    model.name()
+    panic!("the {} draft-gear law was given a state of the {} law", law.name(), state.law_name())
 }
 
 impl DraftGearLaw {
@@ -173,7 +167,7 @@ impl DraftGearState {
 
     /// The name of the law this is a state of (the tag of the state when serialized).
     pub fn law_name(&self) -> &'static str {
-        law_name(self.model())
+        self.model().name()
     }
 
     /// The names of the state's values, in the order of `to_values`.
