@@ -7,7 +7,7 @@ use super::draft_gear::{GearResponse, SeriesGear};
 use super::draft_gear_law::{DraftGearLaw, DraftGearState};
 use super::dual::{dot, zeros, Dual, Scalar};
 use super::friction_gear::DraftGearModel;
-use super::kinematics::{rod_3d, rod_followers, rod_planar, BodyState, Kinematics, PlanarBody, Rod};
+use super::kinematics::{rod_3d, rod_followers, rod_longitudinal, rod_planar, BodyState, Kinematics, PlanarBody, Rod};
 use super::presets::Preset;
 use nalgebra::Vector3;
 use std::fmt;
@@ -306,7 +306,15 @@ impl Connection {
     /// The 3-D rod for two 6-DOF states, checked for possible geometry.
     #[inline]
     pub fn rod(&self, a: &BodyState, b: &BodyState) -> Result<Rod, GeometryError> {
-        let rod = self.rod_unchecked([a, b]);
+        let followers = match self.params.kinematics {
+            Kinematics::FixedPivots => None,
+            Kinematics::Followers => Some((self.gear.half_gap_m(), &self.gear)),
+        };
+        // A longitudinal state's rod without the 3-D algebra, the same bits (§4.4).
+        let rod = match rod_longitudinal([a, b], self.pivots(), self.params.length_m, followers) {
+            Some(rod) => rod,
+            None => self.rod_unchecked([a, b]),
+        };
         self.check(&rod)?;
         Ok(rod)
     }

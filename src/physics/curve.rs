@@ -19,36 +19,41 @@ pub struct Curve {
     area: Vec<f64>,
     /// For a curve with many breakpoints: where a search by s starts and ends.
     grid: Option<Box<Grid>>,
+    /// The same over F, for `inverse` (F is strictly increasing too).
+    inverse_grid: Option<Box<Grid>>,
 }
 
 /// Curves with fewer breakpoints are searched without a grid (a binary search over up to 128
 /// breakpoints costs about what finding the cell does).
 const GRID_MIN_POINTS: usize = 128;
 
-/// A uniform grid over s, about one breakpoint per cell: a search by s looks only at the
-/// breakpoints in the cell of s. Cell j holds the breakpoints with cell(s_k) = j, from
-/// `first[j]` to `first[j + 1]`, where cell(s) = min(floor(s cells_per_m), last cell) is
-/// non-decreasing in s (so are the product and the truncation), so every breakpoint in an
-/// earlier cell is below s and every one in a later cell above it: the search gives what a
-/// search over all breakpoints gives.
+/// A uniform grid over the breakpoints' s (or F, for the inverse), about one breakpoint per
+/// cell: a search by s looks only at the breakpoints in the cell of s. Cell j holds the
+/// breakpoints with cell(s_k) = j, from `first[j]` to `first[j + 1]`, where cell(s) =
+/// min(floor(s cells_per_unit), last cell) is non-decreasing in s (so are the product, with
+/// cells_per_unit > 0, and the saturating truncation), so every breakpoint in an earlier cell
+/// is below s and every one in a later cell above it: the search gives what a search over all
+/// breakpoints gives.
 #[derive(Clone, Debug, PartialEq)]
 struct Grid {
-    cells_per_m: f64,
+    cells_per_unit: f64,
     /// first[j]: the number of breakpoints in the cells before j; first[cells] = n.
     first: Vec<u32>,
 }
 
 impl Grid {
+    /// The grid over strictly increasing breakpoints `s` (None: too few, or a last breakpoint
+    /// that is not positive).
     fn new(s: &[f64]) -> Option<Box<Grid>> {
         let n = s.len();
         if n < GRID_MIN_POINTS || u32::try_from(n).is_err() {
             return None;
         }
-        let cells_per_m = (n - 1) as f64 / s[n - 1];
-        if !cells_per_m.is_finite() {
+        let cells_per_unit = (n - 1) as f64 / s[n - 1];
+        if !(cells_per_unit.is_finite() && cells_per_unit > 0.0) {
             return None;
         }
-        let mut grid = Grid { cells_per_m, first: Vec::with_capacity(n + 1) };
+        let mut grid = Grid { cells_per_unit, first: Vec::with_capacity(n + 1) };
         // Cells 0 to n - 1 (s_last and beyond in the last).
         let mut k = 0;
         for j in 0..n {
@@ -64,7 +69,7 @@ impl Grid {
     /// The cell of s (any s: NaN and s < 0 give 0) among `cells`.
     #[inline]
     fn cell(&self, s: f64, cells: usize) -> usize {
-        ((s * self.cells_per_m) as usize).min(cells - 1)
+        ((s * self.cells_per_unit) as usize).min(cells - 1)
     }
 
     /// The breakpoints to search for s: first[cell(s)]..first[cell(s) + 1].
@@ -103,8 +108,8 @@ impl Curve {
         for k in 1..s.len() {
             area.push(area[k - 1] + 0.5 * (f[k - 1] + f[k]) * (s[k] - s[k - 1]));
         }
-        let grid = Grid::new(&s);
-        Curve { s, f, tail_slope, area, grid }
+        let (grid, inverse_grid) = (Grid::new(&s), Grid::new(&f));
+        Curve { s, f, tail_slope, area, grid, inverse_grid }
     }
 
     /// The straight line F = k s through the origin.
@@ -238,7 +243,13 @@ impl Curve {
             // s_last + (F - f_last) / k, operands commuted.
             return (force - self.f[n - 1]) / self.tail_slope + self.s[n - 1];
         }
-        let k = self.f.partition_point(|&fk| fk <= fv);
+        let k = match &self.inverse_grid {
+            Some(grid) => {
+                let (from, to) = grid.range(fv);
+                from + self.f[from..to].partition_point(|&fk| fk <= fv)
+            }
+            None => self.f.partition_point(|&fk| fk <= fv),
+        };
         let (s0, s1, f0, f1) = (self.s[k - 1], self.s[k], self.f[k - 1], self.f[k]);
         // s0 + (s1 - s0) (F - f0) / (f1 - f0), operands commuted.
         (force - f0) * (s1 - s0) / (f1 - f0) + s0
@@ -513,6 +524,29 @@ mod tests {
                 assert_eq!(c.segment_end(s), full(s), "s = {s}");
                 assert_eq!(bits((c.eval(s), c.slope(s))), bits(plain(s)), "s = {s}");
                 assert_eq!(bits(c.value_and_slope(s)), bits(plain(s)), "s = {s}");
+            }
+            // The inverse through its grid over F, against its search over all breakpoints.
+            assert!(c.inverse_grid.is_some());
+            let plain_inverse = |force: f64| -> f64 {
+                let n = c.f.len();
+                if force.is_nan() || force <= c.f[0] {
+                    return if force.is_nan() { force } else { 0.0 };
+                }
+                if force >= c.f[n - 1] {
+                    return (force - c.f[n - 1]) / c.tail_slope + c.s[n - 1];
+                }
+                let k = c.f.partition_point(|&fk| fk <= force);
+                let (s0, s1, f0, f1) = (c.s[k - 1], c.s[k], c.f[k - 1], c.f[k]);
+                (force - f0) * (s1 - s0) / (f1 - f0) + s0
+            };
+            let mut forces = vec![-1.0, 0.0, f64::NAN, f64::INFINITY, 1e300];
+            for &fk in &c.f {
+                forces.extend([fk, f64::from_bits(fk.to_bits() + 1), f64::from_bits(fk.to_bits() - 1)]);
+            }
+            let f_last = c.f[c.f.len() - 1];
+            forces.extend((0..2000).map(|_| rng.uniform(-0.01, 1.2) * f_last));
+            for force in forces {
+                assert_eq!(c.inverse(force).to_bits(), plain_inverse(force).to_bits(), "F = {force}");
             }
         }
     }

@@ -215,9 +215,17 @@ impl SeriesGear {
             [None, None] => ([S::zero(), S::zero()], 0.0),
             [Some(_), None] => ([travel, S::zero()], 1.0),
             [None, Some(_)] => ([S::zero(), travel], 0.0),
+            // Identical gears: exactly half each (the curves' inverses would give it only to
+            // the rounding).
+            _ if self.equal_sides => {
+                let a = travel * 0.5;
+                ([a, travel - a], 0.5)
+            }
             [Some((su, sl)), Some(_)] => {
-                let a = self.share_a(su, sl, travel);
-                ([a, travel - a], self.share_a(su, sl, Dual::new(travel.re(), 1.0)).eps)
+                // One dual evaluation: the share's value (the f64 evaluation's, bit for bit)
+                // and its slope, which carries a dual travel's derivative too.
+                let a = self.share_a(su, sl, Dual::new(travel.re(), 1.0));
+                ([travel.along(a.re, a.eps), travel - travel.along(a.re, a.eps)], a.eps)
             }
         }
     }

@@ -60,6 +60,8 @@ pub trait Scalar:
     fn min(self, other: Self) -> Self;
     /// `f64::clamp` on the value; a clamped result is a constant.
     fn clamp(self, lo: f64, hi: f64) -> Self;
+    /// g(self) from its value g and slope dg/dx at self's value (the chain rule on a dual).
+    fn along(self, value: f64, slope: f64) -> Self;
 
     #[inline]
     fn zero() -> Self {
@@ -105,6 +107,10 @@ impl Scalar for f64 {
     #[inline]
     fn clamp(self, lo: f64, hi: f64) -> Self {
         f64::clamp(self, lo, hi)
+    }
+    #[inline]
+    fn along(self, value: f64, _slope: f64) -> Self {
+        value
     }
 }
 
@@ -177,6 +183,10 @@ impl Scalar for Dual {
         } else {
             self
         }
+    }
+    #[inline]
+    fn along(self, value: f64, slope: f64) -> Self {
+        Dual::new(value, self.eps * slope)
     }
     #[inline]
     fn clamp(self, lo: f64, hi: f64) -> Self {

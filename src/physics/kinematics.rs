@@ -295,6 +295,103 @@ pub fn rod_followers<S: Scalar>(
     )
 }
 
+/// The rod of a purely longitudinal state (docs/model.md §4.4), or None if the state is not:
+/// both bodies with y, z, the three angles, vy, vz and the angular velocity exactly +0, the
+/// pivots on the bodies' x axes (y, z exactly +0) and pivot a ahead of pivot b. Then every
+/// lateral and vertical component is an exact zero and the rod is one-dimensional; this is
+/// [`rod_3d`] (`followers` None) or [`rod_followers`] (Some: the half gap and the gear) on such
+/// a state, operation for operation on the x components, so the same bits (the zero
+/// components with the signs the general path gives them; a test compares every field).
+/// Longitudinal train masters set only x and vx: this skips the general path's rotations,
+/// cross products and angles.
+#[inline]
+pub fn rod_longitudinal(
+    bodies: [&BodyState; 2],
+    pivots: [Vector3<f64>; 2],
+    length_m: f64,
+    followers: Option<(f64, &SeriesGear)>,
+) -> Option<Rod> {
+    let plus_zero = |v: f64| v.to_bits() == 0;
+    let on_axis = |p: &Vector3<f64>| plus_zero(p.y) && plus_zero(p.z) && p.x != 0.0;
+    let at_rest = |b: &BodyState| {
+        [b.position.y, b.position.z, b.roll, b.pitch, b.yaw, b.velocity.y, b.velocity.z]
+            .iter()
+            .chain(b.angular_velocity.iter())
+            .all(|&v| plus_zero(v))
+    };
+    if !(on_axis(&pivots[0]) && on_axis(&pivots[1]) && at_rest(bodies[0]) && at_rest(bodies[1])) {
+        return None;
+    }
+    let (x, v) = ([bodies[0].position.x, bodies[1].position.x], [bodies[0].velocity.x, bodies[1].velocity.x]);
+    // The general path's sums with its zero products: R p = (p_x + 0 + 0, +0, +0); the norm
+    // sqrt(d_x^2 + 0 + 0); a dot product n_x m_x + 0 + 0.
+    let norm = |d: f64| (d * d + 0.0 + 0.0).sqrt();
+    let arm = [pivots[0].x + 0.0 + 0.0, pivots[1].x + 0.0 + 0.0];
+    // The followers' travel X, the pivots' arms moved by it and dD/dX (§4.3), as
+    // `rod_followers` finds them (its axes are (1, +0, -0)).
+    let mut moved = None;
+    if let Some((half_gap_m, gear)) = followers {
+        let rest_distance_m = norm((x[0] + arm[0]) - (x[1] + arm[1]));
+        let x_fixed = length_m - rest_distance_m;
+        if x_fixed.abs() > half_gap_m && gear.has_gears() {
+            let sigma = if x_fixed > 0.0 { 1.0 } else { -1.0 };
+            let target = length_m - sigma * half_gap_m;
+            let shifted = |travel: f64| {
+                let ([s_a, s_b], slope_a) = gear.follower_shares(travel);
+                ([arm[0] + s_a, arm[1] - s_b], slope_a + (1.0 - slope_a))
+            };
+            let mut travel = x_fixed - sigma * half_gap_m;
+            for _ in 0..FOLLOWER_ITERATIONS {
+                let (arms, rate) = shifted(travel);
+                let d = (x[0] + arms[0]) - (x[1] + arms[1]);
+                let length = norm(d);
+                let correction = (length - target) / ((d / length) * rate + 0.0 + -0.0);
+                travel -= correction;
+                if correction.abs() <= FOLLOWER_TOLERANCE_M {
+                    break;
+                }
+            }
+            let (arms, rate) = shifted(travel);
+            moved = Some((
+                arms,
+                FollowerTravel { travel_m: travel, rest_distance_m, separation_rate: Vector3::new(rate, 0.0, -0.0) },
+            ));
+        }
+    }
+    let arm = moved.map_or(arm, |(arms, _)| arms);
+    let followers = moved.map(|(_, travel)| travel);
+    let pivot = [x[0] + arm[0], x[1] + arm[1]];
+    let d = pivot[0] - pivot[1];
+    if !(d > 0.0) {
+        return None;
+    }
+    let mut d_rate = (v[0] + 0.0) - (v[1] + 0.0);
+    let length = norm(d);
+    let n = d / length;
+    let (mut compression, mut travel_rate) = (length_m - length, 0.0);
+    if let Some(f) = &followers {
+        travel_rate = -(n * d_rate + 0.0 + 0.0) / (n * f.separation_rate.x + 0.0 + -0.0);
+        d_rate += f.separation_rate.x * travel_rate;
+        compression += f.travel_m;
+    }
+    let length_rate = n * d_rate + 0.0 + 0.0;
+    let compression_rate = if followers.is_some() { travel_rate - length_rate } else { -length_rate };
+    let zero_x = |c: f64| Vector3::new(c, 0.0, 0.0);
+    Some(Rod {
+        pivot: [zero_x(pivot[0]), zero_x(pivot[1])],
+        origin: [zero_x(x[0]), zero_x(x[1])],
+        length_m: length,
+        direction: zero_x(n),
+        compression_m: compression,
+        compression_rate_mps: compression_rate,
+        angle_rad: [0.0; 2],
+        angle_rate_radps: [0.0; 2],
+        vertical_angle_rad: [0.0; 2],
+        body_z: [Vector3::new(0.0, 0.0, 1.0); 2],
+        followers,
+    })
+}
+
 /// The rod from the world-frame pivot arms R_i p_i (moved by the followers, if any). With
 /// followers the pivot separation also moves with X at the rate X' = -n.(V_a - V_b)/(n.w)
 /// that keeps the rod's length, and x = L0 - D + X.

@@ -166,3 +166,56 @@ fn followers_on_a_straight_train_move_the_pivots_by_the_gear_travel() {
         assert!(close(rod.pivot[1].x, b.position.x + COUPLER_BASE_M / 2.0 - half, 1.0, 1e-14));
     }
 }
+
+/// The longitudinal fast path (docs/model.md §4.4) is the general path bit for bit on every
+/// longitudinal state (every field of the rod, the signs of its zeros included): in the
+/// slack, beyond it in buff and draft, past full travel, with velocities of either sign,
+/// +-0 among them, for every kind (identical and different gears, a Rigid side) and both
+/// kinematics; and a state with any lateral, vertical or angular input (even -0) takes the
+/// general path.
+#[test]
+fn the_longitudinal_rod_is_the_general_rod_bit_for_bit() {
+    let mut rng = Rng::new(41);
+    let (a0, b0) = straight_pair();
+    let mut checked = 0;
+    for (na, nb) in KINDS {
+        for kin in Kinematics::ALL {
+            let conn = connection_with(na, nb, ShoulderModel::Continuous, FrictionModel::StickSlip, kin);
+            let followers = match kin {
+                Kinematics::FixedPivots => None,
+                Kinematics::Followers => Some((conn.gear().half_gap_m(), conn.gear())),
+            };
+            let pivots = [conn.params().sides[0].pivot_m, conn.params().sides[1].pivot_m];
+            let length = conn.params().length_m;
+            let speed = |rng: &mut Rng| match rng.uniform(0.0, 1.0) {
+                u if u < 0.1 => 0.0,
+                u if u < 0.2 => -0.0,
+                _ => rng.uniform(-5.0, 5.0),
+            };
+            for _ in 0..3_000 {
+                let shift = rng.uniform(-2e3, 2e3);
+                let x = rng.uniform(-0.4, 0.4) * rng.uniform(0.0, 1.0);
+                let mut a = a0;
+                let mut b = b0;
+                a.position.x += shift;
+                b.position.x += shift + x;
+                a.velocity.x = speed(&mut rng);
+                b.velocity.x = speed(&mut rng);
+                let fast = kinematics::rod_longitudinal([&a, &b], pivots, length, followers).expect("longitudinal");
+                let general = conn.rod_unchecked([&a, &b]);
+                assert_eq!(format!("{fast:?}"), format!("{general:?}"), "{na}+{nb} {kin:?} x = {x}");
+                checked += 1;
+                // Any other input set, even to -0, leaves the fast path.
+                let mut off = a;
+                match checked % 4 {
+                    0 => off.position.y = -0.0,
+                    1 => off.yaw = 1e-9,
+                    2 => off.angular_velocity.x = -0.0,
+                    _ => off.velocity.z = 1e-3,
+                }
+                assert!(kinematics::rod_longitudinal([&off, &b], pivots, length, followers).is_none());
+            }
+        }
+    }
+    assert_eq!(checked, KINDS.len() * 2 * 3_000);
+}
