@@ -259,8 +259,11 @@ impl Coupler {
             // During initialization the friction pairs are released at the current angles.
             self.state = connection.initial_state(&a, &b).map_err(geometry)?;
         }
-        // Written in place (no copy of the loads).
-        let loads = self.loads.insert(connection.loads(&self.state, &a, &b).map_err(geometry)?);
+        // Matched, not mapped: `map_err` and `?` would each copy the loads.
+        let loads = match connection.loads(&self.state, &a, &b) {
+            Ok(loads) => self.loads.insert(loads),
+            Err(e) => return Err(geometry(e)),
+        };
         if let Err(e) = finite_outputs(loads, "") {
             self.loads = None;
             return Err(e);

@@ -306,17 +306,23 @@ impl Connection {
     /// The 3-D rod for two 6-DOF states, checked for possible geometry.
     #[inline]
     pub fn rod(&self, a: &BodyState, b: &BodyState) -> Result<Rod, GeometryError> {
+        let rod = self.rod_of_states(a, b);
+        self.check(&rod)?;
+        Ok(rod)
+    }
+
+    /// The rod for two 6-DOF states, not checked: a longitudinal state's without the 3-D
+    /// algebra, the same bits (§4.4).
+    #[inline(always)]
+    fn rod_of_states(&self, a: &BodyState, b: &BodyState) -> Rod {
         let followers = match self.params.kinematics {
             Kinematics::FixedPivots => None,
             Kinematics::Followers => Some((self.gear.half_gap_m(), &self.gear)),
         };
-        // A longitudinal state's rod without the 3-D algebra, the same bits (§4.4).
-        let rod = match rod_longitudinal([a, b], self.pivots(), self.params.length_m, followers) {
+        match rod_longitudinal([a, b], self.pivots(), self.params.length_m, followers) {
             Some(rod) => rod,
             None => self.rod_unchecked([a, b]),
-        };
-        self.check(&rod)?;
-        Ok(rod)
+        }
     }
 
     /// The rod of the chosen kinematics (§4.2, §4.3), on `f64` or on dual numbers, not checked
@@ -442,9 +448,13 @@ impl Connection {
         RodLoads { loads, rod_torque_nm }
     }
 
-    /// Loads on both carbodies from their 6-DOF states (the FMU's path).
+    /// Loads on both carbodies from their 6-DOF states (the FMU's path). Always inlined, with
+    /// `loads_on_rod`, so that the caller's loads are built in place, not copied.
+    #[inline(always)]
     pub fn loads(&self, state: &ConnectionState, a: &BodyState, b: &BodyState) -> Result<Loads, GeometryError> {
-        let rod = self.rod(a, b)?;
+        // The rod checked where it was built (`rod()` would copy it into its result).
+        let rod = self.rod_of_states(a, b);
+        self.check(&rod)?;
         Ok(self.loads_on_rod(state, &rod))
     }
 
@@ -473,7 +483,7 @@ impl Connection {
     }
 
     /// Loads for a rod already computed (and checked); on `f64` or on dual numbers.
-    #[inline]
+    #[inline(always)]
     pub fn loads_on_rod<S: Scalar>(&self, state: &ConnectionState, rod: &Rod<S>) -> Loads<S> {
         let RodLoads { mut loads, rod_torque_nm } = self.rod_loads(state, rod);
         let n = rod.direction;
