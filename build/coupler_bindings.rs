@@ -94,6 +94,15 @@ pub fn bindings(vars: &[Var]) -> String {
         writeln!(r, "        {k} => l.{f},").unwrap();
     }
     writeln!(r, "        _ => unreachable!(\"loads output {{}}\", k),\n    }}\n}}").unwrap();
+    // Straight-line and branch-free: the check of every evaluation (a loop over
+    // `loads_output` dispatches per output).
+    let finite: Vec<String> = loads.iter().map(|f| format!("l.{f}.is_finite()")).collect();
+    writeln!(
+        r,
+        "/// Every output in the loads finite.\n#[inline]\npub fn loads_outputs_finite(l: &Loads) -> bool {{\n    {}\n}}",
+        finite.join("\n        & ")
+    )
+    .unwrap();
     writeln!(r, "/// An output in the committed state.\n#[inline]\npub fn state_output(k: usize, s: &ConnectionState) -> f64 {{\n    match k {{").unwrap();
     for (k, (f, _)) in states.iter().enumerate() {
         writeln!(r, "        {k} => s.{f},").unwrap();

@@ -44,8 +44,8 @@ pub mod bindings {
 }
 
 use bindings::{
-    apply_parameters, loads_output, state_output, state_output_rate, system_field, RealBinding, INPUTS, N_INPUTS,
-    N_LOADS_OUTPUTS, N_PARAMETERS, N_SYSTEM_FIELDS, PARAMETERS, REAL_BINDINGS,
+    apply_parameters, loads_output, loads_outputs_finite, state_output, state_output_rate, system_field, RealBinding,
+    INPUTS, N_INPUTS, N_LOADS_OUTPUTS, N_PARAMETERS, N_SYSTEM_FIELDS, PARAMETERS, REAL_BINDINGS,
 };
 
 /// The choices of one side (their meaning is code, not a binding).
@@ -74,6 +74,9 @@ fn geometry(e: GeometryError) -> Error {
 /// Every output read from `loads` finite: finite inputs far beyond any vehicle's motions
 /// (1e300 m/s) can overflow, and a non-finite number is never returned as a result.
 fn finite_outputs(loads: &Loads, what: &str) -> Result<(), Error> {
+    if loads_outputs_finite(loads) {
+        return Ok(());
+    }
     match (0..N_LOADS_OUTPUTS).find(|&k| !loads_output(k, loads).is_finite()) {
         None => Ok(()),
         Some(k) => {
@@ -467,27 +470,18 @@ impl Model for Coupler {
     /// is found once at the end (what `set_input_derivatives` of a zero rate per input does).
     fn set_reals_held(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), Error> {
         let mut cleared = false;
-        let mut result = Ok(());
-        for (&vr, &v) in vrs.iter().zip(values) {
-            let var = match real(vr) {
-                Ok(var) => var,
-                Err(e) => {
-                    result = Err(e);
-                    break;
-                }
-            };
-            let set = match REAL_BINDINGS[var as usize] {
-                RealBinding::Input(k) => self.set_input(var, k, v).map(|()| {
+        let result = vrs.iter().zip(values).try_for_each(|(&vr, &v)| {
+            let var = real(vr)?;
+            match REAL_BINDINGS[var as usize] {
+                RealBinding::Input(k) => {
+                    self.set_input(var, k, v)?;
                     cleared |= self.input_rates[k] != 0.0;
                     self.input_rates[k] = 0.0;
-                }),
+                    Ok(())
+                }
                 _ => self.set_real(var, v, phase),
-            };
-            if let Err(e) = set {
-                result = Err(e);
-                break;
             }
-        }
+        });
         if cleared {
             self.moving = self.input_rates.iter().any(|&d| d != 0.0);
         }

@@ -311,15 +311,14 @@ pub fn rod_longitudinal(
     length_m: f64,
     followers: Option<(f64, &SeriesGear)>,
 ) -> Option<Rod> {
-    let plus_zero = |v: f64| v.to_bits() == 0;
-    let on_axis = |p: &Vector3<f64>| plus_zero(p.y) && plus_zero(p.z) && p.x != 0.0;
-    let at_rest = |b: &BodyState| {
-        [b.position.y, b.position.z, b.roll, b.pitch, b.yaw, b.velocity.y, b.velocity.z]
+    // Exactly +0 is all bits zero: one OR over the values, no branch per value.
+    let bits = |p: &Vector3<f64>, b: &BodyState| {
+        let w = &b.angular_velocity;
+        [p.y, p.z, b.position.y, b.position.z, b.roll, b.pitch, b.yaw, b.velocity.y, b.velocity.z, w.x, w.y, w.z]
             .iter()
-            .chain(b.angular_velocity.iter())
-            .all(|&v| plus_zero(v))
+            .fold(0, |acc, v| acc | v.to_bits())
     };
-    if !(on_axis(&pivots[0]) && on_axis(&pivots[1]) && at_rest(bodies[0]) && at_rest(bodies[1])) {
+    if bits(&pivots[0], bodies[0]) | bits(&pivots[1], bodies[1]) != 0 || pivots[0].x == 0.0 || pivots[1].x == 0.0 {
         return None;
     }
     let (x, v) = ([bodies[0].position.x, bodies[1].position.x], [bodies[0].velocity.x, bodies[1].velocity.x]);
