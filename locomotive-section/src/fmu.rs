@@ -324,7 +324,7 @@ impl Model for LocomotiveSection {
         }
         let section = if r.bool().map_err(refused)? {
             let json = r.str().map_err(refused)?;
-            let section: Section = serde_json::from_str(&json)
+            let section = Section::from_json(&json)
                 .map_err(|e| Error::Refused(format!("serialized FMU state: the section does not read back: {e}")))?;
             Some(section)
         } else {

@@ -13,7 +13,7 @@ mod tests;
 
 pub use params::{ParameterError, SectionParameters, Wheelsets};
 
-use model::{Diagnostics, Model, TrackLoads, DOFS, E_CONTACT, E_DAMPERS, E_EXTERNAL, E_TRACK};
+use model::{Diagnostics, Model, TrackLoads, DOFS, E_CONTACT, E_DAMPERS, E_EXTERNAL, E_TRACK, STATES};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -157,6 +157,20 @@ impl Section {
         Ok(section)
     }
 
+    /// A section as `serde_json` wrote it (an FMU state), checked: its state has the model's
+    /// STATES values, every one finite, and its parameters are valid.
+    pub fn from_json(json: &str) -> Result<Section, String> {
+        let section: Section = serde_json::from_str(json).map_err(|e| e.to_string())?;
+        if section.state.len() != STATES {
+            return Err(format!("the state has {} values, the model {STATES}", section.state.len()));
+        }
+        if !(section.state.iter().all(|v| v.is_finite()) && section.time_s.is_finite()) {
+            return Err("the state is not finite".to_string());
+        }
+        section.model.p.validate().map_err(|e| e.to_string())?;
+        Ok(section)
+    }
+
     pub fn parameters(&self) -> &SectionParameters {
         &self.model.p
     }
@@ -198,7 +212,7 @@ impl Section {
     }
 
     fn diagnostics(&self, loads: &TrackLoads) -> Diagnostics {
-        let mut out = vec![0.0; self.state.len()];
+        let mut out = [0.0; STATES];
         let mut d = Diagnostics::default();
         self.model.derivative(&self.state, loads, &mut out, &mut d);
         d
@@ -232,25 +246,29 @@ impl Section {
             l.brake_force_n = l.brake_force_n.max(0.0);
             l
         };
-        let n = self.state.len();
-        let mut y = self.state.clone();
-        let mut k1 = vec![0.0; n];
-        let mut k2 = vec![0.0; n];
-        let mut k3 = vec![0.0; n];
-        let mut k4 = vec![0.0; n];
-        let mut tmp = vec![0.0; n];
+        // The RK4 stages on the stack: no allocation per step.
+        let n = STATES;
+        let mut y = [0.0; STATES];
+        y.copy_from_slice(&self.state);
+        let (mut k1, mut k2, mut k3, mut k4, mut tmp) =
+            ([0.0; STATES], [0.0; STATES], [0.0; STATES], [0.0; STATES], [0.0; STATES]);
         let mut diag = Diagnostics::default();
         let mut t = 0.0;
-        let limit = self.model.p.flange_max_penetration_m;
-        while t < dt_s * (1.0 - 1e-12) {
-            self.model.derivative(&y, &track_loads, &mut k1, &mut diag);
-            if diag.max_flange_penetration_m > limit {
-                return Err(StepError::FlangeTooDeep {
+        let within_flange_limit = |diag: &Diagnostics| {
+            let limit_m = self.model.p.flange_max_penetration_m;
+            if diag.max_flange_penetration_m > limit_m {
+                Err(StepError::FlangeTooDeep {
                     wheelset: diag.flange_wheelset,
                     penetration_m: diag.max_flange_penetration_m,
-                    limit_m: limit,
-                });
+                    limit_m,
+                })
+            } else {
+                Ok(())
             }
+        };
+        while t < dt_s * (1.0 - 1e-12) {
+            self.model.derivative(&y, &track_loads, &mut k1, &mut diag);
+            within_flange_limit(&diag)?;
             let h_bound = (CREEP_STEP_PRODUCT / diag.creep_rate.max(1e-9))
                 .min(OSCILLATION_STEP_PRODUCT / diag.oscillation_rate.max(1e-9))
                 .min(MAX_SUBSTEP_S);
@@ -278,14 +296,8 @@ impl Section {
             }
         }
         self.model.derivative(&y, &track_loads, &mut k1, &mut diag);
-        if diag.max_flange_penetration_m > limit {
-            return Err(StepError::FlangeTooDeep {
-                wheelset: diag.flange_wheelset,
-                penetration_m: diag.max_flange_penetration_m,
-                limit_m: limit,
-            });
-        }
-        self.state = y;
+        within_flange_limit(&diag)?;
+        self.state.copy_from_slice(&y);
         self.time_s += dt_s;
         self.last_loads = [
             track_loads.force_n[0],

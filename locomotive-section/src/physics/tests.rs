@@ -301,7 +301,18 @@ fn the_state_round_trips_through_serde() {
     let loads = ExternalLoads::default();
     run(&mut a, 0.1, 1e-3, &loads);
     let json = serde_json::to_string(&a).unwrap();
-    let mut b: Section = serde_json::from_str(&json).unwrap();
+    let mut b = Section::from_json(&json).unwrap();
+    // A state of the wrong length or not finite is refused, named (it would index past the
+    // model's coordinates).
+    let mut value: serde_json::Value = serde_json::from_str(&json).unwrap();
+    value["state"].as_array_mut().unwrap().pop();
+    let short = Section::from_json(&value.to_string()).unwrap_err();
+    assert!(short.contains("the state has") && short.contains("values"), "{short}");
+    value["state"].as_array_mut().unwrap().push(serde_json::Value::from(1e308));
+    value["time_s"] = serde_json::Value::from(f64::MAX);
+    assert!(Section::from_json(&value.to_string()).is_ok());
+    value["state"][3] = serde_json::Value::Null;
+    assert!(Section::from_json(&value.to_string()).is_err());
     // serde_json parses floats to within an ulp unless its float_roundtrip feature is on.
     for (x, y) in a.state().iter().zip(b.state()) {
         assert!((x - y).abs() <= 1e-12 * x.abs().max(1e-3));
