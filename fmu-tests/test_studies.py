@@ -253,3 +253,32 @@ def test_several_grids_add_up_one_factor_at_a_time(tmp_path):
     assert study.swept == ["speed_kmh", "mass_kg"]
     # The other factors stay at the fixed settings and the scenario's defaults.
     assert all(c.settings["gear"] == "DFC_E100" for c in study.cases())
+
+
+def test_every_shipped_study_file_loads():
+    files = sorted((ROOT / "studies").glob("*.toml"))
+    assert len(files) >= 5
+    for path in files:
+        study = spec.load(path)
+        assert study.cases(), path
+
+
+def test_the_braking_train_on_the_vehicle_host_runs_as_a_study(fmu_path, tmp_path):
+    """The vehicle_braking scenario (the LocomotiveSection FMU shipped to the workers): two
+    seeds of the first 4 s, each row ok with the train in buff, the two tracks different."""
+    path = _study_file(tmp_path, "vehicle", """
+scenario = "vehicle_braking"
+[fixed]
+t_end_s = 4.0
+[grid]
+seed = [2, 3]
+""")
+    out = tmp_path / "out"
+    run = subprocess.run(STUDY + [str(path), "--out", str(out), "--workers", "2", "--no-plots"],
+                         capture_output=True, text=True, timeout=900, env=STUDY_ENV)
+    assert run.returncode == 0, run.stdout + run.stderr
+    rows = {r["seed"]: r for r in _rows(out / "results.csv")}
+    assert set(rows) == {"2", "3"} and all(r["status"] == "ok" for r in rows.values()), rows
+    forces = [float(r["max_buff_force_N"]) for r in rows.values()]
+    assert all(f > 50e3 for f in forces) and forces[0] != forces[1], forces
+    assert all(float(r["final_speed_mps"]) < 60 / 3.6 for r in rows.values())

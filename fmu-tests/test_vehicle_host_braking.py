@@ -1,7 +1,10 @@
 """scenarios/braking/vehicle_host.py, the braking train of the paper's Fig. 6 on four
 LocomotiveSection instances, the Wagon host and four CouplerDraftGear instances: a short run
 (the first 4 s: the brake ramp starts at 2 s) goes through without a discard, the couplers close
-into buff as the sections brake and the whole train slows.
+into buff as the sections brake and the whole train slows; the distribution over seeds (two
+seeds, 14 s: through the onset and 2 s of full braking) has the keys of summary.json's contract,
+its statistics are consistent, the DFC-E100 coupler angles past both thresholds on the
+shoulder while the 13A one does not, and writing it keeps the reduced hosts' keys.
 
 The run is a fresh interpreter: an in-process Dask scheduler of an earlier test (the studies')
 reloads the scenario modules from its uploaded code archive, where build_hosts cannot read its
@@ -31,3 +34,51 @@ def test_the_braking_train_runs_on_the_vehicle_host():
     assert r["discarded"] is None, r["discarded"]
     assert r["max_buff_force_N"] > 50e3, r["max_buff_force_N"]
     assert r["final_speed_mps"] < r["speed_mps"] - 0.01, r["final_speed_mps"]
+
+
+DISTRIBUTION = """
+import json, sys
+sys.path[:0] = [sys.argv[1] + "/scenarios", sys.argv[1] + "/scenarios/braking"]
+import build_hosts, vehicle_host
+build_hosts.build()
+summary, runs = vehicle_host.distribution(seeds=[2, 3], workers=1, slow_ramp=False, t_end=14.0)
+out = sys.argv[2]
+with open(out + "/summary.json", "w") as f:
+    json.dump({"DFC_E100": {"reduced": True}}, f)
+vehicle_host.write_distribution(summary, runs, out_dir=out)
+print(vehicle_host.format_distribution(summary))
+"""
+
+
+def test_the_distribution_over_seeds_has_the_contract_keys_and_consistent_physics(tmp_path):
+    out = subprocess.run([sys.executable, "-c", DISTRIBUTION, str(ROOT), str(tmp_path)], capture_output=True,
+                         text=True, cwd=ROOT, timeout=600)
+    assert out.returncode == 0, out.stderr
+    written = json.loads((tmp_path / "summary.json").read_text())
+    assert written["DFC_E100"] == {"reduced": True}, "the reduced hosts' keys are kept"
+    vh = written["vehicle_host"]
+    runs = json.loads((tmp_path / "vehicle_host_runs.json").read_text())
+    assert len(runs) == 4 and (tmp_path / "vehicle_host_onsets.png").stat().st_size > 1000
+    for case in ("DFC_E100", "QKX100_13A"):
+        e = vh[case]
+        assert e["seeds"] == 2 and e["discarded_runs"] == []
+        for key in ("engaged_torque_Nm", "engaged_fraction", "mean_abs_torque_Nm", "angle_range_rad",
+                    "max_friction_force_N", "max_buff_force_N"):
+            s = e[key]
+            if s is not None:
+                assert s["min"] <= s["median"] <= s["max"], (case, key, s)
+        assert set(e["onset_N"]) == {"0.5deg", "1deg"} and set(e["onset_slow_ramp_N"]) == {"0.5deg", "1deg"}
+        # The paper's full braking: about 1200 kN on coupler 4.
+        assert 1.0e6 < e["max_buff_force_N"]["median"] < 1.4e6, e["max_buff_force_N"]
+    dfc, qkx = vh["DFC_E100"], vh["QKX100_13A"]
+    for r in runs:
+        if r["case"] == "DFC_E100":
+            assert r["onset_N"]["0.5deg"] <= r["onset_N"]["1deg"], r["onset_N"]
+            # Angled to the shoulder: past the free angle (3.5 deg), below the stop (19 deg).
+            assert 3.5 < __import__("math").degrees(r["max_abs_angle_full_braking_rad"]) < 19.0, r
+        else:
+            assert r["onset_N"] == {"0.5deg": None, "1deg": None}, r["onset_N"]
+    assert dfc["engaged_fraction"]["min"] > 0.5 and qkx["engaged_fraction"]["max"] == 0.0
+    assert dfc["mean_abs_torque_Nm"]["max"] <= dfc["engaged_torque_Nm"]["max"] * (1 + 1e-12)
+    assert qkx["max_friction_force_N"]["min"] > 0.0 and qkx["engaged_torque_Nm"] is None
+    assert "440.5 kN" in out.stdout and "28.8 kN" in out.stdout

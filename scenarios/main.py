@@ -1,18 +1,26 @@
-"""The main job, the paper's whole scenario, through the packaged CouplerDraftGear.fmu, in one command:
+"""The main job, the paper's whole scenario, through the packaged FMUs, in one command:
 
     PY=$(bash scripts/python-env.sh) && bash scripts/build-fmu.sh && "$PY" scenarios/main.py
 
-1. builds the pythonfmu host FMUs (Carbody, Wagon, Mass) into target/host-fmus/ if needed;
-2. runs the braking train (paper Fig. 6) for the twelve cases (the paper's four and the paper's
-   mechanism; braking/run.py CASES), 40 s at a 1 ms step, and again at 0.5 ms for the
-   convergence check, two processes at a time;
-3. writes target/results/braking/: <case>.csv and <case>.png (coupler 4: force, locomotive-
-   side angle, aligning torque, tail friction, like the paper's Figs. 7, 9, 10, 11),
-   angles.png, summary.json, convergence.json and checks.json (momentum and energy balance);
-4. runs the Fig. 4 impact (100 t at 4 and 9 km/h into each gear) into target/results/impact/;
-5. prints the comparison with the paper, the convergence, the balances and the impact.
+By default, on the vehicle-dynamics host (scenarios/braking/vehicle_host.py):
+1. builds the pythonfmu host FMUs (Wagon, Mass, Carbody) into target/host-fmus/ if needed;
+2. runs the braking train of the paper's Fig. 6 on four LocomotiveSection.fmu instances, the
+   wagon and four CouplerDraftGear.fmu instances, DFC-E100 and 13A/QKX-100 with the FMU's
+   defaults, over --seeds irregularity seeds, with the paper's ramp (10 s) and a slow one
+   (100 s, up to the onset), two processes at a time;
+3. runs the periodic chain of docs/model.md §5 (scenarios/braking/zigzag.py) for the theory
+   on its own assumptions;
+4. writes the `vehicle_host` key of target/results/braking/summary.json, vehicle_host_runs.json
+   and vehicle_host_onsets.png;
+5. runs the Fig. 4 impact (100 t at 4 and 9 km/h into each gear) into target/results/impact/;
+6. prints the distributions beside the paper's numbers, the chain, and the impact.
 
-Options: --no-convergence (skip the 0.5 ms runs), --cases, --workers, --coupler-fmu.
+--reduced-hosts runs the braking train on the reduced pythonfmu carbodies instead (the twelve
+cases of braking/run.py CASES, 40 s at 1 ms and again at 0.5 ms for the convergence check;
+<case>.csv/.png, angles.png, the cases' keys of summary.json, convergence.json, checks.json),
+with --no-convergence and --cases.
+
+Options: --seeds, --no-slow-ramp, --workers, --coupler-fmu.
 """
 
 import argparse
@@ -28,6 +36,7 @@ sys.path.insert(0, str(HERE))
 import build_hosts  # noqa: E402
 import cosim  # noqa: E402
 from braking import run as braking  # noqa: E402
+from braking import vehicle_host, zigzag  # noqa: E402
 from impact import run as impact  # noqa: E402
 
 FINE_STEP = 0.5e-3
@@ -60,22 +69,8 @@ def checks_table(checks):
     return "\n".join(lines)
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--cases", nargs="*", default=list(braking.CASES), choices=list(braking.CASES))
-    ap.add_argument("--no-convergence", action="store_true", help="skip the 0.5 ms runs")
-    ap.add_argument("--workers", type=int, default=2, help="parallel processes for the braking runs")
-    ap.add_argument("--coupler-fmu", default=None, help="default target/fmu/CouplerDraftGear.fmu")
-    args = ap.parse_args(argv)
-
-    wall0 = time.perf_counter()
-    try:
-        fmu = cosim.require_coupler_fmu(args.coupler_fmu)
-    except FileNotFoundError as e:
-        raise SystemExit(str(e))
-    build_hosts.build()
-    coupler_fmu = str(fmu)
-
+def reduced_hosts(args, coupler_fmu):
+    """The braking train on the reduced pythonfmu carbodies; prints its tables."""
     steps = [STEP] if args.no_convergence else [FINE_STEP, STEP]  # longest first
     jobs = [braking.job(c, step=h, t_end=40.0, coupler_fmu=coupler_fmu) for h in steps for c in args.cases]
     results = braking.run_jobs(jobs, workers=args.workers)
@@ -93,11 +88,9 @@ def main(argv=None):
         for c in args.cases:
             conv[c] = braking.convergence(fine[c], coarse[c])
         (braking.RESULTS / "convergence.json").write_text(json.dumps(conv, indent=2) + "\n")
-    braking_wall = time.perf_counter() - wall0
 
-    impact_results, impact_report = impact.run_all(coupler_fmu=coupler_fmu)
-
-    print("Braking train (paper Fig. 6), coupler 4, step 1 ms, 40 s; paper values from Xu et al. 2012:")
+    print("Braking train (paper Fig. 6) on the reduced hosts, coupler 4, step 1 ms, 40 s; paper values from "
+          "Xu et al. 2012:")
     print(braking.format_table(summary))
     print()
     print("The paper's mechanism side by side (Followers, ThroughGear, ElasticSlip), coupler 4:")
@@ -110,11 +103,58 @@ def main(argv=None):
     print("momentum: (dp + braking impulse)/braking impulse; energy: residual/kinetic energy lost):")
     print(checks_table(checks))
     print()
+    for r in results:
+        print(f"  {r['case']} at {r['step'] * 1e3:g} ms: {r['steps']} steps in {r['wall_s']:.1f} s")
+
+
+def on_vehicle_host(args, coupler_fmu):
+    """The braking train on the LocomotiveSection FMU as distributions over the seeds, and the
+    periodic chain; prints their tables."""
+    summary, runs = vehicle_host.distribution(seeds=range(1, args.seeds + 1), workers=args.workers,
+                                              slow_ramp=not args.no_slow_ramp, coupler_fmu=coupler_fmu)
+    chain = zigzag.summary()
+    path = vehicle_host.write_distribution({**chain, **summary}, runs)
+    print(f"Braking train (paper Fig. 6) on four LocomotiveSection.fmu, coupler 4, step 1 ms; paper values from "
+          f"Xu et al. 2012 in brackets; {len(runs)} runs, written to {path.relative_to(cosim.ROOT)}:")
+    print(vehicle_host.format_distribution(summary))
+    print()
+    print(zigzag.format_summary(chain))
+    print(f"  the train's section 4 at the 1 deg onset: k = |F_a/F_b| "
+          + ", ".join(f"{case} {e['onset_k_section4']['1deg']['median']:.3f}" for case, e in summary.items()
+                      if e["onset_k_section4"]["1deg"])
+          + " (median over the seeds)")
+    print()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--reduced-hosts", action="store_true", help="the braking train on the reduced pythonfmu hosts")
+    ap.add_argument("--seeds", type=int, default=10, help="irregularity seeds 1..N on the vehicle host")
+    ap.add_argument("--no-slow-ramp", action="store_true", help="vehicle host: skip the 100 s ramp runs")
+    ap.add_argument("--cases", nargs="*", default=list(braking.CASES), choices=list(braking.CASES),
+                    help="reduced hosts: the cases")
+    ap.add_argument("--no-convergence", action="store_true", help="reduced hosts: skip the 0.5 ms runs")
+    ap.add_argument("--workers", type=int, default=2, help="parallel processes for the braking runs")
+    ap.add_argument("--coupler-fmu", default=None, help="default target/fmu/CouplerDraftGear.fmu")
+    args = ap.parse_args(argv)
+
+    wall0 = time.perf_counter()
+    try:
+        fmu = cosim.require_coupler_fmu(args.coupler_fmu)
+    except FileNotFoundError as e:
+        raise SystemExit(str(e))
+    build_hosts.build()
+    coupler_fmu = str(fmu)
+    if args.reduced_hosts:
+        reduced_hosts(args, coupler_fmu)
+    else:
+        on_vehicle_host(args, coupler_fmu)
+    braking_wall = time.perf_counter() - wall0
+
+    impact_results, impact_report = impact.run_all(coupler_fmu=coupler_fmu)
     print("Impact (paper Fig. 4), 100 t into a stop through one gear, step 0.1 ms:")
     print(impact.format_table(impact_results))
     print()
-    for r in results:
-        print(f"  {r['case']} at {r['step'] * 1e3:g} ms: {r['steps']} steps in {r['wall_s']:.1f} s")
     print(f"braking {braking_wall:.0f} s, total {time.perf_counter() - wall0:.0f} s; results in "
           f"{cosim.RESULTS.relative_to(cosim.ROOT)}/")
 

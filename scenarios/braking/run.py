@@ -618,7 +618,11 @@ def write_results(results, out_dir=RESULTS):
         summary[r["case"]] = r["summary"]
     plot_angles(results, out_dir / "angles.png")
     summary["stabilising_ability_theory_N"] = stabilising_ability_theory_n()
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    path = out_dir / "summary.json"
+    # The vehicle host's results (vehicle_host.write_distribution) stay beside these.
+    previous = json.loads(path.read_text()) if path.is_file() else {}
+    kept = {"vehicle_host": previous["vehicle_host"]} if "vehicle_host" in previous else {}
+    path.write_text(json.dumps({**kept, **summary}, indent=2) + "\n")
     return summary
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import cosim
 from braking import run as braking
+from braking import vehicle_host
 from impact import run as impact
 
 ROOT = cosim.ROOT
@@ -142,6 +143,61 @@ BRAKING = Scenario(
 )
 
 
+# ---- braking train on the vehicle-dynamics host (scenarios/braking/vehicle_host.py) ----
+
+def _vehicle_artifacts():
+    import build_hosts
+
+    build_hosts.build()
+    return {"CouplerDraftGear.fmu": cosim.COUPLER_FMU, "LocomotiveSection.fmu": vehicle_host.SECTION_FMU,
+            "Wagon.fmu": build_hosts.fmu_path("Wagon")}
+
+
+def _vehicle_braking_run(settings, files):
+    own, fmu = _split(settings, VEHICLE_BRAKING)
+    r = vehicle_host.simulate(
+        own["case"],
+        seed=int(own["seed"]),
+        t_end=None if own["t_end_s"] is None else float(own["t_end_s"]),
+        step=float(own["step_s"]),
+        irregularity=float(own["irregularity_amplitude"]),
+        ramp_s=float(own["brake_ramp_s"]),
+        stop_after_onset=bool(own["stop_after_onset"]),
+        coupler_fmu=files["CouplerDraftGear.fmu"],
+        section_fmu=files["LocomotiveSection.fmu"],
+        host_dir=Path(files["Wagon.fmu"]).parent,
+        coupler_params=fmu,
+    )
+    if r["discarded"]:
+        raise RuntimeError(f"discarded at t = {r['discarded']['t_s']:.3f} s: {r['discarded']['reason']}")
+    flat = {f"onset_{th}_N": v for th, v in r["onset_N"].items()}
+    flat.update({f"onset_k_section4_{th}": v for th, v in r["onset_k_section4"].items()})
+    flat.update({k: r[k] for k in ("max_buff_force_N", "final_speed_mps", *vehicle_host.RUN_QUANTITIES)})
+    return {k: _finite_or_none(flat.get(k)) for k in VEHICLE_BRAKING.quantities}
+
+
+VEHICLE_BRAKING = Scenario(
+    name="vehicle_braking",
+    description="the paper's braking train on four LocomotiveSection.fmu (scenarios/braking/vehicle_host.py)",
+    settings=_Settings(
+        case=Setting("DFC_E100", "coupler case (vehicle_host.VEHICLE_CASES or braking/run.py CASES)", kinds=(str,),
+                     choices=tuple(vehicle_host.VEHICLE_CASES) + tuple(braking.CASES)),
+        seed=Setting(2, "track.seed of the sections' irregular track", kinds=(int,)),
+        brake_ramp_s=Setting(vehicle_host.PAPER_RAMP_S, "dynamic braking ramp from 2 s to full [s]"),
+        t_end_s=Setting(None, "simulated time [s] (default: the ramp's end + 28 s of full braking)"),
+        step_s=Setting(1e-3, "communication step [s]"),
+        irregularity_amplitude=Setting(1.0, "track.irregularityAmplitude of the sections (0: ideal track)"),
+        stop_after_onset=Setting(0, "1: end the run once both onsets are found (onsets only)", kinds=(int,),
+                                 choices=(0, 1)),
+    ),
+    quantities=[f"onset_{th:g}deg_N" for th in vehicle_host.THRESHOLDS_DEG]
+    + [f"onset_k_section4_{th:g}deg" for th in vehicle_host.THRESHOLDS_DEG]
+    + ["max_buff_force_N", "final_speed_mps", *vehicle_host.RUN_QUANTITIES],
+    artifacts=_vehicle_artifacts,
+    run=_vehicle_braking_run,
+)
+
+
 # ---- impact (scenarios/impact, the paper's Fig. 4) ----
 
 def _impact_run(settings, files):
@@ -248,7 +304,7 @@ LONG_TRAIN = Scenario(
 )
 
 
-_ALL = {s.name: s for s in (BRAKING, IMPACT, LONG_TRAIN)}
+_ALL = {s.name: s for s in (BRAKING, VEHICLE_BRAKING, IMPACT, LONG_TRAIN)}
 
 
 def get(name, path="study"):
