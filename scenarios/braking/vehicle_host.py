@@ -154,6 +154,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
 
     onset = {th: None for th in THRESHOLDS_DEG}
     onset_k = {th: None for th in THRESHOLDS_DEG}
+    first_angled = {th: None for th in THRESHOLDS_DEG}
     max_force = -math.inf
     full = {"steps": 0, "engaged": 0, "engaged_torque": 0.0, "abs_torque": 0.0, "angle_min": math.inf,
             "angle_max": -math.inf, "max_abs_angle": 0.0, "max_friction": 0.0, "max_h": 0.0, "max_yq": 0.0,
@@ -175,6 +176,12 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
                 # k = |F_a/F_b| of section 4 (docs/model.md §5): its front load (b.* of coupler
                 # 3) over its rear load (a.* of coupler 4), force vectors.
                 onset_k[th] = math.hypot(*res[last - 1][6:9]) / math.hypot(*r4[0:3])
+            if first_angled[th] is None:
+                # The first coupler of the train, either side, past the threshold in buff.
+                for k, r in enumerate(res):
+                    if max(abs(r[13]), abs(r[14])) > math.radians(th) and r[12] > reduced.ONSET_FORCE_N:
+                        first_angled[th] = {"coupler": k + 1, "force_N": r[12], "coupler4_force_N": f4}
+                        break
         if stop_after_onset and all(v is not None for v in onset.values()):
             break
         if t >= full_from - 1e-12:
@@ -224,6 +231,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         "wheel_adhesion": ADHESION,
         "onset_N": {f"{th:g}deg": onset[th] for th in THRESHOLDS_DEG},
         "onset_k_section4": {f"{th:g}deg": onset_k[th] for th in THRESHOLDS_DEG},
+        "first_angled_coupler": {f"{th:g}deg": first_angled[th] for th in THRESHOLDS_DEG},
         "max_buff_force_N": max_force,
         # Over full braking (the last FULL_BRAKING_WINDOW_S; None if the run ended before).
         "max_abs_angle_full_braking_rad": full["max_abs_angle"] if steps else None,
@@ -252,6 +260,18 @@ def _stats(values):
     m = len(v) // 2
     median = v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m])
     return {"median": median, "min": v[0], "max": v[-1], "count": len(v)}
+
+
+def _first_angled(records):
+    """How often each coupler angled first, and the statistics of its force then."""
+    records = [r for r in records if r is not None]
+    if not records:
+        return None
+    counts = {}
+    for r in records:
+        counts[str(r["coupler"])] = counts.get(str(r["coupler"]), 0) + 1
+    return {"coupler_counts": counts, "force_N": _stats(r["force_N"] for r in records),
+            "coupler4_force_N": _stats(r["coupler4_force_N"] for r in records)}
 
 
 # The per-run quantities of the paper-ramp runs summarised over the seeds.
@@ -298,6 +318,13 @@ def distribution(cases=("DFC_E100", "QKX100_13A"), seeds=range(1, 11), workers=2
             "onset_k_section4": {f"{th:g}deg": _stats(r["onset_k_section4"][f"{th:g}deg"] for r in paper)
                                  for th in THRESHOLDS_DEG},
             "max_buff_force_N": _stats(r["max_buff_force_N"] for r in paper),
+            # Which coupler of the train passes each threshold first, and at what force of its own.
+            "first_angled_coupler": {
+                f"{th:g}deg": _first_angled([r["first_angled_coupler"][f"{th:g}deg"] for r in paper])
+                for th in THRESHOLDS_DEG},
+            "first_angled_coupler_slow_ramp": {
+                f"{th:g}deg": _first_angled([r["first_angled_coupler"][f"{th:g}deg"] for r in slow])
+                for th in THRESHOLDS_DEG},
         }
         for q in RUN_QUANTITIES:
             entry[q] = _stats(r[q] for r in paper)
@@ -355,6 +382,11 @@ def format_distribution(summary):
             key = f"{th:g}deg"
             rows.append(f"  onset at {th:g} deg, paper's ramp       {kn(e['onset_N'][key]):>28}   [440.5 kN sim., 460 kN field, theory 409.7 kN]")
             rows.append(f"  onset at {th:g} deg, {SLOW_RAMP_S:g} s ramp         {kn(e['onset_slow_ramp_N'][key]):>28}")
+        for label, key in (("paper's ramp", "first_angled_coupler"), (f"{SLOW_RAMP_S:g} s ramp", "first_angled_coupler_slow_ramp")):
+            first = e[key]["1deg"]
+            if first:
+                which = ", ".join(f"coupler {c} x{n}" for c, n in sorted(first["coupler_counts"].items()))
+                rows.append(f"  first past 1 deg, {label:<14} {kn(first['force_N']):>28}   ({which}; its own force)")
         rows.append(f"  max buff force                   {kn(e['max_buff_force_N']):>28}   [about 1200 kN]")
         rows.append(f"  torque while engaged             {knm(e['engaged_torque_Nm']):>28}   [about 120 kN m]")
         rows.append(f"  fraction engaged                 {num(e['engaged_fraction']):>28}")
