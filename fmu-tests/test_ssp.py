@@ -5,8 +5,10 @@ runs (the three-car example's 5 s, 3 s of the braking train); the 40 s braking t
 
 What is compared with what, and why the tolerances:
 - the braking package in the project's Gauss-Seidel master against scenarios/braking/run.py
-  (the main job's master, no SSP): identical, bit for bit; the package binds the same
-  parameters and connects the same variables;
+  (the reduced hosts' master, no SSP): identical, bit for bit; the package binds the same
+  parameters and connects the same variables; the vehicle-host package against
+  scenarios/braking/vehicle_host.py (the main job's master) to round-off (1e-12: the brake
+  source's time is summed differently, an ulp);
 - libcosim, fmpy.ssp and the FMU Manipulation Toolbox container (test_clients.py) against
   the project's master with the Jacobi exchange they all use: the same arithmetic, so equal
   to round-off (1e-6 of each output's largest value: libcosim counts time in integer
@@ -39,6 +41,7 @@ import build_ssp  # noqa: E402
 import cosim  # noqa: E402
 import run_ssp  # noqa: E402
 from braking import run as braking  # noqa: E402
+from braking import vehicle_host  # noqa: E402
 
 ROUND_OFF = 1e-6
 THREE_CAR_S = build_ssp.THREE_CAR_T_END_S
@@ -79,7 +82,8 @@ def assert_round_off_equal(got, ref, keys=None):
 
 
 def test_packages_hold_the_ssd_the_fmus_and_one_parameter_file_per_component(packages):
-    assert set(packages) == {f"braking-{c}" for c in braking.CASES} | {"three-car", "three-car-late-reporting"}
+    assert set(packages) == ({f"braking-{c}" for c in braking.CASES} | {"three-car", "three-car-late-reporting"}
+                             | {f"vehicle-braking-{c}" for c in vehicle_host.VEHICLE_CASES})
     for name, path in packages.items():
         system = run_ssp.System(path)  # fmpy.ssp validates the SSD and the .ssv files
         with zipfile.ZipFile(path) as z:
@@ -129,6 +133,31 @@ def test_braking_package_is_the_main_jobs_system_bit_for_bit(packages, fmu_path)
     for body in braking.body_names():
         np.testing.assert_array_equal(got[(body, "x")], np.array(braking.column(ref, f"{body}.x"))[1:])
     assert np.max(np.abs(got[("coupler4", "coupler.force")])) > 50e3, "the braking has begun"
+
+
+def test_the_vehicle_host_package_is_the_main_jobs_system(packages, fmu_path):
+    """vehicle-braking-DFC_E100.ssp (four LocomotiveSection, the Wagon, four couplers, the
+    BrakeRamp source) in the project's Gauss-Seidel master against vehicle_host.simulate, the
+    main job's master without SSP: equal to round-off (the ramp's time is (k h + h) + h/2 in the
+    source, (k + 1) h + h/2 in the main job's master: an ulp apart)."""
+    system = run_ssp.System(packages["vehicle-braking-DFC_E100"])
+    got, _ = run_ssp.run_project(system, BRAKING_S + STEP, STEP, "gauss-seidel")
+    ref = vehicle_host.simulate("DFC_E100", seed=2, t_end=BRAKING_S, coupler_fmu=fmu_path)
+    assert ref["discarded"] is None
+    # simulate's maximum runs over t_0 .. t_N, the recorded forces over t_0 .. t_N as well.
+    peak = float(np.max(got[("coupler4", "coupler.force")]))
+    assert peak == pytest.approx(ref["max_buff_force_N"], rel=1e-12) and peak > 50e3
+    assert float(got[("section1", "vx")][-1]) < vehicle_host.reduced.SPEED_MPS - 0.01, "the sections brake"
+    # The wagon's coupler height is bound on coupler 4's side b (the Wagon is planar).
+    assert float(bound(system, "coupler4")["b.z"][1]) > 0.5
+
+
+def test_libcosim_and_fmpy_ssp_run_the_vehicle_host_package_as_the_jacobi_master(packages):
+    system = run_ssp.System(packages["vehicle-braking-DFC_E100"])
+    ref, _ = run_ssp.run_project(system, BRAKING_S, STEP, "jacobi")
+    assert_round_off_equal(run_ssp.run_libcosim(system, BRAKING_S)[0], ref)
+    assert_round_off_equal(run_ssp.simulate_fmpy_ssp(system, BRAKING_S, STEP)[0], ref)
+    assert np.max(ref[("coupler4", "coupler.force")]) > 50e3
 
 
 def test_libcosim_runs_the_three_car_package_as_the_jacobi_master(three_car, three_car_jacobi):

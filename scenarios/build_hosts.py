@@ -2,7 +2,8 @@
 
     .venv/bin/python scenarios/build_hosts.py [--force]
 
-Carbody.fmu and Wagon.fmu (the braking train) and Mass.fmu (the Fig. 4 impact), from
+Carbody.fmu and Wagon.fmu (the braking train), Mass.fmu (the Fig. 4 impact) and BrakeRamp.fmu
+(the braking command of the vehicle-host train's SSP package), from
 scenarios/braking/hosts/. A host is rebuilt only when its sources (or pythonfmu's version)
 changed: a SHA-256 of them is kept beside each FMU in <name>.fmu.sha256. The model
 description pythonfmu writes lacks ModelStructure/InitialUnknowns and the output
@@ -25,6 +26,7 @@ FMUS = {
     "Carbody": ("carbody.py", ["hostbase.py", "track.py"]),
     "Wagon": ("wagon.py", ["hostbase.py", "track.py"]),
     "Mass": ("mass.py", ["hostbase.py"]),
+    "BrakeRamp": ("brake_ramp.py", ["hostbase.py"]),
 }
 
 

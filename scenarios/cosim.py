@@ -19,6 +19,10 @@ ROOT = Path(__file__).resolve().parents[1]
 COUPLER_FMU = ROOT / "target" / "fmu" / "CouplerDraftGear.fmu"
 HOST_FMU_DIR = ROOT / "target" / "host-fmus"
 RESULTS = ROOT / "target" / "results"
+# The coupler FMU's inputs of each side (a.<state>, b.<state>: a body's 6-DOF state, world
+# frame) and its loads on each side (a.<load>, b.<load>), in the FMU's order.
+BODY_STATE = "x y z roll pitch yaw vx vy vz wx wy wz".split()
+LOADS = "Fx Fy Fz Mx My Mz".split()
 
 _extracted = {}
 

@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Builds the SSP 1.0 packages of the scenarios into target/ssp/ (scenarios/ssp/build_ssp.py):
-# braking-<case>.ssp (the paper's braking train, four cases), three-car.ssp and
-# three-car-late-reporting.ssp, from the coupler FMU (built here if missing) and the pythonfmu
-# host FMUs (built if out of date).
+# braking-<case>.ssp (the paper's braking train on the reduced hosts, every case), three-car.ssp,
+# three-car-late-reporting.ssp and vehicle-braking-<case>.ssp (the main job's train on four
+# LocomotiveSection.fmu), from the coupler and section FMUs (built here if missing) and the
+# pythonfmu host FMUs (built if out of date).
 #
 #   bash scripts/build-ssp.sh                 # build the packages
-#   bash scripts/build-ssp.sh --run           # and run the braking train (DFC_E100, 40 s) in
-#                                             # the project master, libcosim and fmpy.ssp
+#   bash scripts/build-ssp.sh --run           # and run the braking train (DFC_E100, 40 s) on
+#                                             # both hosts in the project master, libcosim and
+#                                             # fmpy.ssp
 #
 # The Python it runs, first found of:
 #   PYTHON=/path/to/python bash scripts/build-ssp.sh   # that interpreter, as it is
@@ -40,8 +42,9 @@ if ! "$PY" -c "import $modules" 2>/dev/null; then
     echo "or unset PYTHON (and deactivate) to use the project's .venv" >&2
     exit 1
 fi
-[ -f target/fmu/CouplerDraftGear.fmu ] || bash scripts/build-fmu.sh
+[ -f target/fmu/CouplerDraftGear.fmu ] && [ -f target/fmu/LocomotiveSection.fmu ] || bash scripts/build-fmu.sh
 "$PY" scenarios/ssp/build_ssp.py "${args[@]}"
 if [ "$run" = 1 ]; then
     "$PY" scenarios/ssp/run_ssp.py target/ssp/braking-DFC_E100.ssp
+    "$PY" scenarios/ssp/run_ssp.py target/ssp/vehicle-braking-DFC_E100.ssp
 fi

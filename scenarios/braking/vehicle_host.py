@@ -45,8 +45,8 @@ import cosim  # noqa: E402
 from braking import run as reduced  # noqa: E402
 
 SECTION_FMU = cosim.ROOT / "target" / "fmu" / "LocomotiveSection.fmu"
-CARBODY = "x y z roll pitch yaw vx vy vz wx wy wz".split()
-LOADS = "Fx Fy Fz Mx My Mz".split()
+CARBODY = cosim.BODY_STATE
+LOADS = cosim.LOADS
 WAGON_LOADS = ["front.Fx", "front.Fy", "front.Mz"]
 N_SECTIONS = 4
 BRAKE_PER_AXLE_N = 75e3
@@ -72,6 +72,13 @@ def brake_force(t, ramp_s=PAPER_RAMP_S):
     if t <= BRAKE_START_S:
         return 0.0
     return full * min(1.0, (t - BRAKE_START_S) / ramp_s)
+
+
+def section_parameters(i, spacing, seed, irregularity=1.0, section_params=None):
+    """Section i's (0 = the head) parameters: slack-centred spacing, the train speed, the
+    irregular track of `seed` and the adhesion of the module docstring."""
+    return {"initial.x": -i * spacing, "initial.speed": reduced.SPEED_MPS, "track.irregularityAmplitude": irregularity,
+            "track.seed": float(seed), "wheel.adhesion": ADHESION, **(section_params or {})}
 
 
 def case_config(case):
@@ -106,8 +113,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
     for i in range(N_SECTIONS):
         s = cosim.Instance(section_fmu, f"section{i + 1}")
         s.setup(0.0)
-        s.set({"initial.x": -i * spacing, "initial.speed": reduced.SPEED_MPS, "track.irregularityAmplitude": irregularity,
-               "track.seed": float(seed), "wheel.adhesion": ADHESION, **(section_params or {})})
+        s.set(section_parameters(i, spacing, seed, irregularity, section_params))
         s.enter_init()
         s.exit_init()
         sections.append(s)

@@ -67,8 +67,8 @@ import cosim  # noqa: E402
 ROOT = cosim.ROOT
 SECTION = ROOT / "target" / "fmu" / "LocomotiveSection.fmu"
 COUPLER = ROOT / "target" / "fmu" / "CouplerDraftGear.fmu"
-CARBODY = "x y z roll pitch yaw vx vy vz wx wy wz".split()
-LOADS = "Fx Fy Fz Mx My Mz".split()
+CARBODY = cosim.BODY_STATE
+LOADS = cosim.LOADS
 SPEED_MPS = 60 / 3.6
 IMPERFECTION_NM = 1e3
 KINEMATICS = "Followers"

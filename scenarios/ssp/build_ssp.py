@@ -11,7 +11,11 @@ Writes into target/ssp/:
 - `three-car-late-reporting.ssp`: the same train with carbodies that report x = vx = 0 until
   their exitInitializationMode (`lateReporting` = 1), as many FMUs do: a master exits the
   couplers' initialization with both bodies at the origin, and their first step gets the
-  bodies' states.
+  bodies' states;
+- `vehicle-braking-<case>.ssp`, the main job's train on the vehicle host
+  (scenarios/braking/vehicle_host.py, seed 2, 40 s): four LocomotiveSection instances, the
+  Wagon, four couplers with the FMU's defaults, and BrakeRamp (a pythonfmu signal source)
+  driving the sections' `brakeForce`.
 
 Each package holds `SystemStructure.ssd`, the FMUs under `resources/` (the coupler FMU and
 the pythonfmu hosts of scenarios/build_hosts.py, each once) and one parameter file
@@ -39,6 +43,7 @@ sys.path.insert(0, str(HERE.parent))
 import build_hosts  # noqa: E402
 import cosim  # noqa: E402
 from braking import run as braking  # noqa: E402
+from braking import vehicle_host  # noqa: E402
 from fmpy import read_model_description  # noqa: E402
 
 OUT = cosim.ROOT / "target" / "ssp"
@@ -49,8 +54,11 @@ NS = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
 }
-BODY_STATE = braking.BODY_STATE
-LOADS = ("Fx", "Fy", "Mz")
+# Every body state the coupler takes (a planar host declares the out-of-plane ones constant:
+# left unconnected); of the coupler's loads on each side, a body takes those it declares as
+# inputs (the planar hosts Fx, Fy, Mz; LocomotiveSection all six).
+BODY_STATE = cosim.BODY_STATE
+LOADS = cosim.LOADS
 # Coupler outputs recorded besides the loads (they are not connected).
 COUPLER_RECORD = ("coupler.force", "coupler.compression", "a.angle", "b.angle", "a.alignTorque",
                   "a.frictionForce", "coupler.dissipatedEnergy")
@@ -97,6 +105,7 @@ class Train:
         self.t_end = t_end
         self.bodies = []
         self.couplers = []
+        self.sources = []
         self.connections = []
 
     def body(self, name, fmu, parameters):
@@ -111,6 +120,8 @@ class Train:
         for side, body, end in (("a", front, "rear"), ("b", rear, "front")):
             for state in BODY_STATE:
                 if body.variables[state].variability == "constant":
+                    if f"{side}.{state}" in c.parameters:
+                        continue  # bound explicitly (a planar body's coupler height)
                     start = float(c.variables[f"{side}.{state}"].start or 0.0)
                     if float(body.variables[state].start or 0.0) != start:
                         raise ValueError(f"{body.name}.{state} is a constant that differs from "
@@ -118,10 +129,20 @@ class Train:
                     continue
                 self._connect(body, state, c, f"{side}.{state}")
             for load in LOADS:
-                self._connect(c, f"{side}.{load}", body, f"{end}.{load}")
+                if f"{end}.{load}" in body.variables:
+                    self._connect(c, f"{side}.{load}", body, f"{end}.{load}")
         for out in COUPLER_RECORD:
             c.use(out, "output")
         self.couplers.append(c)
+        return c
+
+    def source(self, name, fmu, parameters, output, inputs):
+        """A signal source (no inputs) whose `output` drives the bodies' input `inputs`."""
+        c = Component(name, fmu, parameters)
+        for body in self.bodies:
+            if inputs in body.variables:
+                self._connect(c, output, body, inputs)
+        self.sources.append(c)
         return c
 
     def _connect(self, src, out, dst, inp):
@@ -130,7 +151,8 @@ class Train:
         self.connections.append((src.name, out, dst.name, inp))
 
     def components(self):
-        return self.bodies + self.couplers
+        # The sources last: a Gauss-Seidel master steps them after the bodies have read them.
+        return self.bodies + self.couplers + self.sources
 
     def finish(self):
         for body in self.bodies:
@@ -264,7 +286,7 @@ def container_json(train):
     the first FMU of its list, so the bodies initialize first (without the couplers' loads,
     zero at t = 0) and the couplers then get the bodies' initial states. Not sequential: every
     FMU steps with the values of the previous step, the exchange of libcosim."""
-    comps = train.bodies + train.couplers
+    comps = train.components()
     linked = {(src, o) for src, o, _, _ in train.connections}
     data = {
         "name": f"{train.name}.fmu",
@@ -294,6 +316,38 @@ def braking_train(case, coupler_fmu, hosts, t_end=40.0):
     return train.finish()
 
 
+def vehicle_braking_train(case, coupler_fmu, section_fmu, hosts, seed=2, t_end=40.0):
+    """The braking train on the vehicle host (scenarios/braking/vehicle_host.py): four
+    LocomotiveSection instances, the Wagon on the centre line, four couplers, and BrakeRamp
+    driving the sections' brakeForce at the middle of each 1 ms step, as vehicle_host gives it."""
+    train = Train(f"vehicle-braking-{case}", f"The paper's braking train (Fig. 6) on four LocomotiveSection.fmu, "
+                  f"case {case}, track seed {seed}: the 20 000 t wagon, four couplers", t_end)
+    spacing = cosim.slack_centred_spacing(coupler_fmu)
+    sections = [vehicle_host.section_parameters(i, spacing, seed) for i in range(vehicle_host.N_SECTIONS)]
+    for i, params in enumerate(sections):
+        train.body(f"section{i + 1}", section_fmu, params)
+    train.body("wagon", hosts["Wagon"], braking.host_parameters(vehicle_host.N_SECTIONS, t_end, spacing,
+                                                                  irregularity_rms=0.0))
+    # The wagon is planar (z = 0): coupler 4's side b gets the sections' coupler height, the
+    # last section's z at t = 0, as vehicle_host gives it.
+    probe = cosim.Instance(section_fmu, "probe")
+    probe.setup(0.0)
+    probe.set(sections[-1])
+    probe.enter_init()
+    probe.exit_init()
+    height = probe.get_one("z")
+    probe.free()
+    coupler = braking.coupler_parameters(vehicle_host.case_config(case))
+    for k in range(vehicle_host.N_SECTIONS):
+        extra = {"b.z": height} if k == vehicle_host.N_SECTIONS - 1 else {}
+        train.coupler(f"coupler{k + 1}", coupler_fmu, {**coupler, **extra})
+    train.source("brake", hosts["BrakeRamp"],
+                 {"force": vehicle_host.BRAKE_PER_AXLE_N * vehicle_host.AXLES, "brakeStart": vehicle_host.BRAKE_START_S,
+                  "brakeFull": vehicle_host.BRAKE_START_S + vehicle_host.PAPER_RAMP_S, "leadTime": 0.5 * STEP_S},
+                 "brakeForce", "brakeForce")
+    return train.finish()
+
+
 def three_car(coupler_fmu, hosts, t_end=THREE_CAR_T_END_S, late_reporting=False):
     name, late = ("three-car-late-reporting", "; the carbodies report their states only after initialization") \
         if late_reporting else ("three-car", "")
@@ -318,6 +372,8 @@ def build(out=OUT, coupler_fmu=None):
     hosts = build_hosts.build()
     trains = [braking_train(case, coupler_fmu, hosts) for case in braking.CASES]
     trains += [three_car(coupler_fmu, hosts), three_car(coupler_fmu, hosts, late_reporting=True)]
+    trains += [vehicle_braking_train(case, coupler_fmu, vehicle_host.SECTION_FMU, hosts)
+               for case in vehicle_host.VEHICLE_CASES]
     return {t.name: write_ssp(t, Path(out) / f"{t.name}.ssp") for t in trains}
 
 
