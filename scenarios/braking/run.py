@@ -164,13 +164,16 @@ def host_parameters(i, t_end, spacing, irregularity_rms=0.003):
 
 
 def coupler_parameters(cfg):
-    """The coupler FMU's choices for one case, the same system on both sides, by item name
-    (cosim.Instance.set and scenarios/ssp write the codes the FMU declares)."""
+    """The coupler FMU's choices for one case, the same on both sides, by item name
+    (cosim.Instance.set and scenarios/ssp write the codes the FMU declares); a choice the case
+    does not name keeps the FMU's default."""
     params = {}
     for side in "ab":
         for choice in ("system", "shoulderModel", "frictionModel"):
-            params[f"{side}.{choice}"] = cfg[choice]
-    params["coupler.kinematics"] = cfg["kinematics"]
+            if choice in cfg:
+                params[f"{side}.{choice}"] = cfg[choice]
+    if "kinematics" in cfg:
+        params["coupler.kinematics"] = cfg["kinematics"]
     return params
 
 

@@ -58,13 +58,9 @@ PAPER_RAMP_S, SLOW_RAMP_S = 10.0, 100.0
 FULL_BRAKING_WINDOW_S = 28.0
 ADHESION = 0.55
 THRESHOLDS_DEG = (0.5, 1.0)
-# The cases on this host (run.py's CASES with the paper's mechanism, the FMU's defaults).
-VEHICLE_CASES = {
-    "DFC_E100": {"system": "DFC_E100", "shoulderModel": "ThroughGear", "frictionModel": "ElasticSlip",
-                 "kinematics": "Followers"},
-    "QKX100_13A": {"system": "QKX100_13A", "shoulderModel": "ThroughGear", "frictionModel": "ElasticSlip",
-                   "kinematics": "Followers"},
-}
+# The cases on this host: the system, every other choice the FMU's default (the paper's
+# mechanism: Followers, ThroughGear, ElasticSlip; docs/model.md §3.4).
+VEHICLE_CASES = {"DFC_E100": {"system": "DFC_E100"}, "QKX100_13A": {"system": "QKX100_13A"}}
 
 
 def brake_force(t, ramp_s=PAPER_RAMP_S):
@@ -90,8 +86,8 @@ def case_config(case):
 
 
 def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, coupler_fmu=None, host_dir=None,
-             ramp_s=PAPER_RAMP_S, stop_after_onset=False, section_fmu=None, wagon_irregularity_rms=0.0,
-             coupler_params=None, section_params=None):
+             ramp_s=PAPER_RAMP_S, stop_after_onset=False, section_fmu=None, coupler_params=None,
+             section_params=None):
     """One braking run; returns its measurements (see the module docstring). `t_end` defaults
     to the ramp's end plus the full-braking window; `stop_after_onset` ends the run once both
     thresholds' onsets are found (the slow-ramp runs, which report only the onset);
@@ -119,7 +115,8 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         sections.append(s)
     wagon = cosim.Instance(host_dir / "Wagon.fmu", "wagon")
     wagon.setup(0.0)
-    params = reduced.host_parameters(N_SECTIONS, t_end, spacing, irregularity_rms=wagon_irregularity_rms)
+    # On the centre line: its planar track model is not the sections' (module docstring).
+    params = reduced.host_parameters(N_SECTIONS, t_end, spacing, irregularity_rms=0.0)
     wagon.set(params)
     wagon.enter_init()
     wagon.exit_init()
