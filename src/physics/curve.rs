@@ -541,7 +541,9 @@ mod tests {
             };
             let mut forces = vec![-1.0, 0.0, f64::NAN, f64::INFINITY, 1e300];
             for &fk in &c.f {
-                forces.extend([fk, f64::from_bits(fk.to_bits() + 1), f64::from_bits(fk.to_bits() - 1)]);
+                // F_k and the floating-point numbers either side of it (F_k >= 0).
+                let down = if fk > 0.0 { f64::from_bits(fk.to_bits() - 1) } else { -f64::MIN_POSITIVE };
+                forces.extend([fk, f64::from_bits(fk.to_bits() + 1), down]);
             }
             let f_last = c.f[c.f.len() - 1];
             forces.extend((0..2000).map(|_| rng.uniform(-0.01, 1.2) * f_last));
