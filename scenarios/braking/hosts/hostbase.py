@@ -1,4 +1,4 @@
-"""Shared base of the pythonfmu host FMUs (Carbody, Wagon, Mass).
+"""Shared base of the pythonfmu host FMUs (Carbody, Wagon, Mass, BrakeRamp).
 
 `HostSlave` keeps every Real variable as a plain float attribute and maps value references
 straight to attribute names, so fmi2GetReal/fmi2SetReal cost one dict lookup per value (the
