@@ -1,10 +1,11 @@
 //! The system-file (preset) parser: any text is accepted or refused with an error naming the
 //! file, the field and the reason, never a panic; a system it accepts builds a connection whose loads are
 //! finite in ordinary states (docs/model.md §6: bad input gets a clear error, never a silent
-//! wrong number).
+//! wrong number), or, in draft with the rod turned past the default ThroughGear shoulder's
+//! reach, refused as ShoulderInDraft (docs/model.md §3.4) with its message.
 #![no_main]
 
-use coupler_draft_gear::physics::{BodyState, Connection, ConnectionParams, ConnectionState, Preset};
+use coupler_draft_gear::physics::{BodyState, Connection, ConnectionParams, ConnectionState, GeometryError, Preset};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|text: &str| {
@@ -22,7 +23,16 @@ fuzz_target!(|text: &str| {
                     b.position.x = -17.312 + dx;
                     b.velocity.x = vx;
                     b.yaw = yaw;
-                    let loads = connection.loads(&ConnectionState::default(), &a, &b).expect("possible geometry");
+                    let loads = match connection.loads(&ConnectionState::default(), &a, &b) {
+                        Ok(loads) => loads,
+                        // A fuzzed arm or free angle can put a draft state past the shoulder's
+                        // reach: the documented refusal, with a message.
+                        Err(e @ GeometryError::ShoulderInDraft { .. }) if dx < 0.0 => {
+                            assert!(!e.to_string().is_empty());
+                            continue;
+                        }
+                        Err(e) => panic!("possible geometry refused: {e:?}"),
+                    };
                     let finite =
                         loads.force_n.iter().chain(loads.moment_nm.iter()).all(|v| v.iter().all(|c| c.is_finite()));
                     assert!(
