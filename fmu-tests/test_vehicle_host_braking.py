@@ -11,6 +11,7 @@ reloads the scenario modules from its uploaded code archive, where build_hosts c
 own sources."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -75,7 +76,7 @@ def test_the_distribution_over_seeds_has_the_contract_keys_and_consistent_physic
         if r["case"] == "DFC_E100":
             assert r["onset_N"]["0.5deg"] <= r["onset_N"]["1deg"], r["onset_N"]
             # Angled to the shoulder: past the free angle (3.5 deg), below the stop (19 deg).
-            assert 3.5 < __import__("math").degrees(r["max_abs_angle_full_braking_rad"]) < 19.0, r
+            assert 3.5 < math.degrees(r["max_abs_angle_full_braking_rad"]) < 19.0, r
         else:
             assert r["onset_N"] == {"0.5deg": None, "1deg": None}, r["onset_N"]
     assert dfc["engaged_fraction"]["min"] > 0.5 and qkx["engaged_fraction"]["max"] == 0.0

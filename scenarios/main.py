@@ -3,7 +3,7 @@
     PY=$(bash scripts/python-env.sh) && bash scripts/build-fmu.sh && "$PY" scenarios/main.py
 
 By default, on the vehicle-dynamics host (scenarios/braking/vehicle_host.py):
-1. builds the pythonfmu host FMUs (Wagon, Mass, Carbody) into target/host-fmus/ if needed;
+1. builds the pythonfmu host FMUs (scenarios/build_hosts.py) into target/host-fmus/ if needed;
 2. runs the braking train of the paper's Fig. 6 on four LocomotiveSection.fmu instances, the
    wagon and four CouplerDraftGear.fmu instances, DFC-E100 and 13A/QKX-100 with the FMU's
    defaults, over --seeds irregularity seeds, with the paper's ramp (10 s) and a slow one

@@ -150,17 +150,18 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         c.exit_init()
         couplers.append(c)
     c_in = [c.vrs([f"a.{n}" for n in CARBODY] + [f"b.{n}" for n in CARBODY]) for c in couplers]
-    # 0-11 the loads, 12 F, 13-14 the angles, 15 T_a, 16-17 the friction forces.
+    # 0-11 the loads, 12 F, 13-14 the angles, 15 T_a, 16 side a's tail friction force.
     c_out = [c.vrs([f"a.{n}" for n in LOADS] + [f"b.{n}" for n in LOADS]
-                   + ["coupler.force", "a.angle", "b.angle", "a.alignTorque", "a.frictionForce", "b.frictionForce"])
+                   + ["coupler.force", "a.angle", "b.angle", "a.alignTorque", "a.frictionForce"])
              for c in couplers]
+    thresholds_rad = {th: math.radians(th) for th in THRESHOLDS_DEG}
 
     onset = {th: None for th in THRESHOLDS_DEG}
     onset_k = {th: None for th in THRESHOLDS_DEG}
     first_angled = {th: None for th in THRESHOLDS_DEG}
     max_force = -math.inf
     full = {"steps": 0, "engaged": 0, "engaged_torque": 0.0, "abs_torque": 0.0, "angle_min": math.inf,
-            "angle_max": -math.inf, "max_abs_angle": 0.0, "max_friction": 0.0, "max_h": 0.0, "max_yq": 0.0,
+            "angle_max": -math.inf, "max_friction": 0.0, "max_h": 0.0, "max_yq": 0.0,
             "max_stop": 0.0, "stop_steps": 0}
     discarded = None
     wall0 = time.perf_counter()
@@ -174,7 +175,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         f4, angle4, torque4 = r4[12], r4[13], r4[15]
         max_force = max(max_force, f4)
         for th in THRESHOLDS_DEG:
-            if onset[th] is None and abs(angle4) > math.radians(th) and f4 > reduced.ONSET_FORCE_N:
+            if onset[th] is None and abs(angle4) > thresholds_rad[th] and f4 > reduced.ONSET_FORCE_N:
                 onset[th] = f4
                 # k = |F_a/F_b| of section 4 (docs/model.md §5): its front load (b.* of coupler
                 # 3) over its rear load (a.* of coupler 4), force vectors.
@@ -182,7 +183,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
             if first_angled[th] is None:
                 # The first coupler of the train, either side, past the threshold in buff.
                 for k, r in enumerate(res):
-                    if max(abs(r[13]), abs(r[14])) > math.radians(th) and r[12] > reduced.ONSET_FORCE_N:
+                    if max(abs(r[13]), abs(r[14])) > thresholds_rad[th] and r[12] > reduced.ONSET_FORCE_N:
                         first_angled[th] = {"coupler": k + 1, "force_N": r[12], "coupler4_force_N": f4}
                         break
         if stop_after_onset and all(v is not None for v in onset.values()):
@@ -196,7 +197,6 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
                 full["engaged_torque"] += abs(torque4)
             full["angle_min"] = min(full["angle_min"], angle4)
             full["angle_max"] = max(full["angle_max"], angle4)
-            full["max_abs_angle"] = max(full["max_abs_angle"], abs(angle4))
             full["max_friction"] = max(full["max_friction"], abs(r4[16]))
             full["max_h"] = max(full["max_h"], max(abs(h) for h in vd[0:4]))
             full["max_yq"] = max(full["max_yq"], max(abs(q) for q in vd[4:12]))
@@ -237,7 +237,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         "first_angled_coupler": {f"{th:g}deg": first_angled[th] for th in THRESHOLDS_DEG},
         "max_buff_force_N": max_force,
         # Over full braking (the last FULL_BRAKING_WINDOW_S; None if the run ended before).
-        "max_abs_angle_full_braking_rad": full["max_abs_angle"] if steps else None,
+        "max_abs_angle_full_braking_rad": max(-full["angle_min"], full["angle_max"]) if steps else None,
         "angle_min_rad": full["angle_min"] if steps else None,
         "angle_max_rad": full["angle_max"] if steps else None,
         "angle_range_rad": full["angle_max"] - full["angle_min"] if steps else None,
@@ -256,7 +256,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
 
 
 def _stats(values):
-    """{"median", "min", "max"} of the values that are not None (None if there is none)."""
+    """{"median", "min", "max", "count"} of the values that are not None (None if there is none)."""
     v = sorted(x for x in values if x is not None)
     if not v:
         return None

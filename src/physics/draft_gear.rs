@@ -224,8 +224,9 @@ impl SeriesGear {
             [Some((su, sl)), Some(_)] => {
                 // One dual evaluation: the share's value (the f64 evaluation's, bit for bit)
                 // and its slope, which carries a dual travel's derivative too.
-                let a = self.share_a(su, sl, Dual::new(travel.re(), 1.0));
-                ([travel.along(a.re, a.eps), travel - travel.along(a.re, a.eps)], a.eps)
+                let share = self.share_a(su, sl, Dual::new(travel.re(), 1.0));
+                let a = travel.along(share.re, share.eps);
+                ([a, travel - a], share.eps)
             }
         }
     }

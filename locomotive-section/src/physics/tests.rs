@@ -302,8 +302,10 @@ fn the_state_round_trips_through_serde() {
     run(&mut a, 0.1, 1e-3, &loads);
     let json = serde_json::to_string(&a).unwrap();
     let mut b = Section::from_json(&json).unwrap();
-    // A state of the wrong length or not finite is refused, named (it would index past the
-    // model's coordinates).
+    // A state of the wrong length is refused, named (it would index past the model's
+    // coordinates); large finite values are kept; a value that is not a number is refused (the
+    // parser's error: JSON holds no NaN or infinity, so from_json's finiteness check is not
+    // reachable from text).
     let mut value: serde_json::Value = serde_json::from_str(&json).unwrap();
     value["state"].as_array_mut().unwrap().pop();
     let short = Section::from_json(&value.to_string()).unwrap_err();
