@@ -135,14 +135,16 @@ def test_braking_package_is_the_main_jobs_system_bit_for_bit(packages, fmu_path)
     assert np.max(np.abs(got[("coupler4", "coupler.force")])) > 50e3, "the braking has begun"
 
 
-def test_the_vehicle_host_package_is_the_main_jobs_system(packages, fmu_path):
-    """vehicle-braking-DFC_E100.ssp (four LocomotiveSection, the Wagon, four couplers, the
-    BrakeRamp source) in the project's Gauss-Seidel master against vehicle_host.simulate, the
-    main job's master without SSP: equal to round-off (the ramp's time is (k h + h) + h/2 in the
-    source, (k + 1) h + h/2 in the main job's master: an ulp apart)."""
-    system = run_ssp.System(packages["vehicle-braking-DFC_E100"])
+@pytest.mark.parametrize("case", ["DFC_E100", "QKX100_13A_wagon_on_track"])
+def test_the_vehicle_host_package_is_the_main_jobs_system(packages, fmu_path, case):
+    """vehicle-braking-<case>.ssp (four LocomotiveSection, the Wagon, four couplers, the
+    BrakeRamp source; in the variant section 4's track probes drive the wagon's track) in the
+    project's Gauss-Seidel master against vehicle_host.simulate, the main job's master without
+    SSP: equal to round-off (the ramp's time is (k h + h) + h/2 in the source, (k + 1) h + h/2
+    in the main job's master: an ulp apart)."""
+    system = run_ssp.System(packages[f"vehicle-braking-{case}"])
     got, _ = run_ssp.run_project(system, BRAKING_S + STEP, STEP, "gauss-seidel")
-    ref = vehicle_host.simulate("DFC_E100", seed=2, t_end=BRAKING_S, coupler_fmu=fmu_path)
+    ref = vehicle_host.simulate(case, seed=2, t_end=BRAKING_S, coupler_fmu=fmu_path)
     assert ref["discarded"] is None
     # simulate's maximum runs over t_0 .. t_N, the recorded forces over t_0 .. t_N as well.
     peak = float(np.max(got[("coupler4", "coupler.force")]))
@@ -150,13 +152,23 @@ def test_the_vehicle_host_package_is_the_main_jobs_system(packages, fmu_path):
     assert float(got[("section1", "vx")][-1]) < vehicle_host.reduced.SPEED_MPS - 0.01, "the sections brake"
     # The wagon's coupler height is bound on coupler 4's side b (the Wagon is planar).
     assert float(bound(system, "coupler4")["b.z"][1]) > 0.5
+    probes = {(src, out) for src, out, dst, _ in system.connections if dst == "wagon" and out.startswith("trackProbe")}
+    assert len(probes) == (12 if case.endswith("wagon_on_track") else 0), probes
 
 
-def test_libcosim_and_fmpy_ssp_run_the_vehicle_host_package_as_the_jacobi_master(packages):
-    system = run_ssp.System(packages["vehicle-braking-DFC_E100"])
+@pytest.mark.parametrize("case", ["DFC_E100", "QKX100_13A_wagon_on_track"])
+def test_libcosim_and_fmpy_ssp_run_the_vehicle_host_package_as_the_jacobi_master(packages, case):
+    system = run_ssp.System(packages[f"vehicle-braking-{case}"])
     ref, _ = run_ssp.run_project(system, BRAKING_S, STEP, "jacobi")
     assert_round_off_equal(run_ssp.run_libcosim(system, BRAKING_S)[0], ref)
-    assert_round_off_equal(run_ssp.simulate_fmpy_ssp(system, BRAKING_S, STEP)[0], ref)
+    fmpy_ssp = run_ssp.simulate_fmpy_ssp(system, BRAKING_S, STEP)[0]
+    if case.endswith("wagon_on_track"):
+        # fmpy.ssp's first sample of coupler 4 holds the loads for the wagon's state before
+        # the wagon had its track points (straight, y = 0: the coupler's angle 0); from the
+        # next sample on every value is the Jacobi master's, so both initialized alike.
+        assert fmpy_ssp[("coupler4", "a.angle")][0] == 0.0 != ref[("coupler4", "a.angle")][0]
+        fmpy_ssp, ref = ({k: v[1:] for k, v in r.items()} for r in (fmpy_ssp, ref))
+    assert_round_off_equal(fmpy_ssp, ref)
     assert np.max(ref[("coupler4", "coupler.force")]) > 50e3
 
 

@@ -21,8 +21,11 @@ Choices, each a documented departure from a section default:
   paper's 75 kN per axle and the default 0.36 the wheelsets slide (no wheel-slide protection
   is modelled) and the brake force on the rails collapses.
 - the sections ride irregular track (`track.irregularityAmplitude` = 1, `track.seed` = the
-  seed; all four sections on the same track, each at its own distance); the wagon, whose host
-  has its own planar track model, rides the ideal centre line (irregularityRms = 0).
+  seed; all four sections on the same track, each at its own distance). The wagon rides the
+  ideal centre line (the paper's "single longitudinal freedom"; its host's own planar track is
+  not the sections'), or, in the cases marked `"wagon": "track"`, follows the sections' track:
+  section 4's four track probes sit under the wagon's axles (docs/vehicle-host.md §4.3) and the
+  wagon takes them as its track (`trackFromInputs`).
 - the wagon host is planar (its z, roll, pitch and their rates are constant 0): the master
   gives the coupler the sections' coupler height (the last section's z at t = 0) as the
   wagon's z, so that coupler 4's rod starts level.
@@ -60,7 +63,14 @@ ADHESION = 0.55
 THRESHOLDS_DEG = (0.5, 1.0)
 # The cases on this host: the system, every other choice the FMU's default (the paper's
 # mechanism: Followers, ThroughGear, ElasticSlip; docs/model.md §3.4).
-VEHICLE_CASES = {"DFC_E100": {"system": "DFC_E100"}, "QKX100_13A": {"system": "QKX100_13A"}}
+# `"wagon": "track"`: the wagon follows the sections' track (module docstring), printed as a
+# variant with the paper's ramp only.
+VEHICLE_CASES = {"DFC_E100": {"system": "DFC_E100"}, "QKX100_13A": {"system": "QKX100_13A"},
+                 "QKX100_13A_wagon_on_track": {"system": "QKX100_13A", "wagon": "track"}}
+DEFAULT_CASES = tuple(VEHICLE_CASES)
+# Cases whose onset is also measured on the slow ramp (the variant's 13A never angles).
+SLOW_RAMP_CASES = ("DFC_E100", "QKX100_13A")
+WAGON_TRACK_POINTS = ("1", "2", "3", "4")
 
 
 def brake_force(t, ramp_s=PAPER_RAMP_S):
@@ -75,6 +85,31 @@ def section_parameters(i, spacing, seed, irregularity=1.0, section_params=None):
     irregular track of `seed` and the adhesion of the module docstring."""
     return {"initial.x": -i * spacing, "initial.speed": reduced.SPEED_MPS, "track.irregularityAmplitude": irregularity,
             "track.seed": float(seed), "wheel.adhesion": ADHESION, **(section_params or {})}
+
+
+class WagonAxles:
+    """The wagon's axles at +/-bogieHalfBase +/-axleHalfBase from its reference point (the
+    Wagon's parameters as the master leaves them: `wagon` an Instance or an SSP component)."""
+
+    def __init__(self, wagon):
+        self.lb, self.la = (float(wagon.variables[n].start) for n in ("bogieHalfBase", "axleHalfBase"))
+
+    def probe_offsets(self, spacing):
+        """Section 4's probe offsets under the axles at the start, front to rear: the wagon's
+        reference point one spacing behind the section's."""
+        at = (self.lb + self.la, self.lb - self.la, -self.lb + self.la, -self.lb - self.la)
+        return {f"trackProbe{n}.offset": -spacing + a for n, a in zip(WAGON_TRACK_POINTS, at)}
+
+    def lateral(self, x, points):
+        """The wagon's y at x on the track of the points (x, y, heading flattened), as the
+        Wagon host computes it (hosts/wagon.py): the master's check of the jump per step."""
+        sys.path.insert(0, str(HERE / "hosts"))
+        from track import under_bogies
+        from wagon import ProbedTrack
+
+        track = ProbedTrack([tuple(points[3 * i:3 * i + 3]) for i in range(len(points) // 3)])
+        ys, _ = under_bogies(track, x, self.lb, self.la)
+        return 0.5 * (ys[0] + ys[1])
 
 
 def case_config(case):
@@ -104,33 +139,47 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         t_end = full_from + FULL_BRAKING_WINDOW_S
     spacing = cosim.slack_centred_spacing(coupler_fmu)
     n_steps = int(round(t_end / step))
+    last = N_SECTIONS - 1
 
+    wagon = cosim.Instance(host_dir / "Wagon.fmu", "wagon")
+    wagon.setup(0.0)
+    # Its planar track model is not the sections': on the centre line, or on the track of
+    # section 4's probes (module docstring).
+    follow_track = cfg.get("wagon") == "track"
+    wagon.set({**reduced.host_parameters(N_SECTIONS, t_end, spacing, irregularity_rms=0.0),
+               "trackFromInputs": int(follow_track)})
     sections = []
     for i in range(N_SECTIONS):
         s = cosim.Instance(section_fmu, f"section{i + 1}")
         s.setup(0.0)
-        s.set(section_parameters(i, spacing, seed, irregularity, section_params))
+        params = section_parameters(i, spacing, seed, irregularity, section_params)
+        if follow_track and i == last:
+            params.update(WagonAxles(wagon).probe_offsets(spacing))
+        s.set(params)
         s.enter_init()
         s.exit_init()
         sections.append(s)
-    wagon = cosim.Instance(host_dir / "Wagon.fmu", "wagon")
-    wagon.setup(0.0)
-    # On the centre line: its planar track model is not the sections' (module docstring).
-    params = reduced.host_parameters(N_SECTIONS, t_end, spacing, irregularity_rms=0.0)
-    wagon.set(params)
+    probe_vr = sections[last].vrs([f"trackProbe{n}.{q}" for n in WAGON_TRACK_POINTS for q in ("x", "y", "heading")])
+    w_in = wagon.vrs(WAGON_LOADS + ([f"track{n}.{q}" for n in WAGON_TRACK_POINTS for q in ("x", "y", "heading")]
+                                    if follow_track else []))
+
+    def wagon_inputs(loads):
+        return list(loads) + (list(sections[last].slave.getReal(probe_vr)) if follow_track else [])
+
     wagon.enter_init()
+    wagon.slave.setReal(w_in, wagon_inputs([0.0, 0.0, 0.0]))
     wagon.exit_init()
+    axles = WagonAxles(wagon)
+    track_jump_max = 0.0
 
     s_out = [s.vrs(CARBODY) for s in sections]
     s_in = [s.vrs([f"front.{n}" for n in LOADS] + [f"rear.{n}" for n in LOADS] + ["brakeForce"]) for s in sections]
     # Section 4 (coupler 4's side a): its wheel-rail forces and secondary stops.
-    last = N_SECTIONS - 1
     vd_names = ([f"wheelset{w}.H" for w in range(1, 5)] + [f"wheel{w}{s}.YQ" for w in range(1, 5) for s in "LR"]
                 + ["bogie1.stopForce", "bogie2.stopForce"])
     vd_vr = sections[last].vrs(vd_names)
     coupler_height = sections[-1].slave.getReal(sections[-1].vrs(["z"]))[0]
     w_vr = wagon.vrs(["x", "y", "yaw", "vx", "vy", "wz"])
-    w_in = wagon.vrs(WAGON_LOADS)
 
     def wagon_state():
         x, y, yaw, vx, vy, wz = wagon.slave.getReal(w_vr)
@@ -162,7 +211,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
     max_force = -math.inf
     full = {"steps": 0, "engaged": 0, "engaged_torque": 0.0, "abs_torque": 0.0, "angle_min": math.inf,
             "angle_max": -math.inf, "max_friction": 0.0, "max_h": 0.0, "max_yq": 0.0,
-            "max_stop": 0.0, "stop_steps": 0}
+            "max_stop": 0.0, "stop_steps": 0, "wagon_yaw": 0.0}
     discarded = None
     wall0 = time.perf_counter()
     for n in range(n_steps + 1):
@@ -203,6 +252,7 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
             stop = max(abs(s) for s in vd[12:14])
             full["max_stop"] = max(full["max_stop"], stop)
             full["stop_steps"] += stop > 0.0
+            full["wagon_yaw"] = max(full["wagon_yaw"], abs(states[-1][5]))
         if n == n_steps:
             break
         for c in couplers:
@@ -211,10 +261,19 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         for i, s in enumerate(sections):
             front = list(res[i - 1][6:12]) if i > 0 else [0.0] * 6  # b.* of the coupler ahead
             s.slave.setReal(s_in[i], front + list(res[i][0:6]) + [fb])  # rear.* = a.* of the coupler behind
-        wagon.slave.setReal(w_in, [r4[6], r4[7], r4[11]])
         try:
-            for x in sections + [wagon]:
+            for x in sections:
                 x.slave.doStep(t, step)
+            # The wagon after the sections, as a Gauss-Seidel master over the SSP package
+            # orders them: its track points are section 4's at t_n+1.
+            u = wagon_inputs([r4[6], r4[7], r4[11]])
+            wagon.slave.setReal(w_in, u)
+            if follow_track:
+                # The track under the wagon where it stands (x at t_n) from the new points
+                # against the old: the step's jump of the track under it.
+                track_jump_max = max(track_jump_max, abs(axles.lateral(states[-1][0], u[len(WAGON_LOADS):])
+                                                         - states[-1][1]))
+            wagon.slave.doStep(t, step)
         except Exception as e:  # a Discard (a flange contact beyond validity): stop, say where
             discarded = {"t_s": t, "coupler4_force_N": f4, "coupler4_angle_rad": angle4,
                          "reason": cosim.MESSAGES[-1] if cosim.MESSAGES else str(e)}
@@ -249,7 +308,10 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         "section4_max_derailment_quotient": full["max_yq"] if steps else None,
         "section4_max_secondary_stop_force_N": full["max_stop"] if steps else None,
         "section4_secondary_stop_contact_fraction": full["stop_steps"] / steps if steps else None,
+        "wagon_max_abs_yaw_rad": full["wagon_yaw"] if steps else None,
         "final_speed_mps": states[0][6],
+        # The wagon on the sections' track: the largest step-to-step jump of the track under it.
+        "wagon_track_jump_max_m": track_jump_max if follow_track else None,
         "discarded": discarded,
         "wall_s": wall,
     }
@@ -281,7 +343,8 @@ def _first_angled(records):
 RUN_QUANTITIES = ["engaged_torque_Nm", "engaged_fraction", "mean_abs_torque_Nm", "angle_range_rad",
                   "angle_min_rad", "angle_max_rad", "max_friction_force_N", "max_abs_angle_full_braking_rad",
                   "section4_max_wheelset_lateral_force_N", "section4_max_derailment_quotient",
-                  "section4_max_secondary_stop_force_N", "section4_secondary_stop_contact_fraction"]
+                  "section4_max_secondary_stop_force_N", "section4_secondary_stop_contact_fraction",
+                  "wagon_max_abs_yaw_rad"]
 
 
 def _job(kwargs):
@@ -291,17 +354,18 @@ def _job(kwargs):
         raise RuntimeError(f"{kwargs}: {type(e).__name__}: {e}") from None
 
 
-def distribution(cases=("DFC_E100", "QKX100_13A"), seeds=range(1, 11), workers=2, slow_ramp=True, **kwargs):
-    """Every case over the seeds with the paper's ramp, and (slow_ramp) with SLOW_RAMP_S up to
-    the onset; returns (the `vehicle_host` summary, the runs). A run that fails (a Discard)
-    keeps its reason in its record and counts in no statistic."""
+def distribution(cases=DEFAULT_CASES, seeds=range(1, 11), workers=2, slow_ramp=True, **kwargs):
+    """Every case over the seeds with the paper's ramp, and (slow_ramp) those of
+    SLOW_RAMP_CASES with SLOW_RAMP_S up to the onset; returns (the `vehicle_host` summary, the
+    runs). A run that fails (a Discard) keeps its reason in its record and counts in no
+    statistic."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
     jobs = [dict(case=c, seed=s, ramp_s=PAPER_RAMP_S, **kwargs) for c in cases for s in seeds]
     if slow_ramp:
         jobs += [dict(case=c, seed=s, ramp_s=SLOW_RAMP_S, stop_after_onset=True, **kwargs)
-                 for c in cases for s in seeds]
+                 for c in cases if c in SLOW_RAMP_CASES for s in seeds]
     if workers <= 1:
         runs = [_job(j) for j in jobs]
     else:
@@ -331,6 +395,8 @@ def distribution(cases=("DFC_E100", "QKX100_13A"), seeds=range(1, 11), workers=2
         }
         for q in RUN_QUANTITIES:
             entry[q] = _stats(r[q] for r in paper)
+        if case_config(c).get("wagon") == "track":
+            entry["wagon_track_jump_max_m"] = _stats(r["wagon_track_jump_max_m"] for r in paper)
         summary[c] = entry
     return summary, runs
 
@@ -377,6 +443,7 @@ def format_distribution(summary):
     kn = lambda s: "never" if s is None else f"{s['median'] / 1e3:.0f} ({s['min'] / 1e3:.0f}-{s['max'] / 1e3:.0f}) kN"  # noqa: E731
     knm = lambda s: "-" if s is None else f"{s['median'] / 1e3:.1f} ({s['min'] / 1e3:.1f}-{s['max'] / 1e3:.1f}) kN m"  # noqa: E731
     deg = lambda s: "-" if s is None else f"{math.degrees(s['median']):.3f} ({math.degrees(s['min']):.3f}-{math.degrees(s['max']):.3f}) deg"  # noqa: E731
+    um = lambda s: "-" if s is None else f"{s['median'] * 1e6:.2f} ({s['min'] * 1e6:.2f}-{s['max'] * 1e6:.2f}) um"  # noqa: E731
     num = lambda s, f="{:.3f}": "-" if s is None else (f.format(s["median"]) + " (" + f.format(s["min"]) + "-" + f.format(s["max"]) + ")")  # noqa: E731
     rows = []
     for case, e in summary.items():
@@ -384,7 +451,8 @@ def format_distribution(summary):
         for th in THRESHOLDS_DEG:
             key = f"{th:g}deg"
             rows.append(f"  onset at {th:g} deg, paper's ramp       {kn(e['onset_N'][key]):>28}   [440.5 kN sim., 460 kN field, theory 409.7 kN]")
-            rows.append(f"  onset at {th:g} deg, {SLOW_RAMP_S:g} s ramp         {kn(e['onset_slow_ramp_N'][key]):>28}")
+            slow = kn(e['onset_slow_ramp_N'][key]) if case in SLOW_RAMP_CASES else "not run"
+            rows.append(f"  onset at {th:g} deg, {SLOW_RAMP_S:g} s ramp         {slow:>28}")
         for label, key in (("paper's ramp", "first_angled_coupler"), (f"{SLOW_RAMP_S:g} s ramp", "first_angled_coupler_slow_ramp")):
             first = e[key]["1deg"]
             if first:
@@ -401,6 +469,9 @@ def format_distribution(summary):
         rows.append(f"  section 4 max Y/Q                {num(e['section4_max_derailment_quotient']):>28}")
         rows.append(f"  section 4 max secondary stop     {kn(e['section4_max_secondary_stop_force_N']):>28}")
         rows.append(f"  section 4 stop contact fraction  {num(e['section4_secondary_stop_contact_fraction']):>28}")
+        rows.append(f"  wagon's max |yaw|                {deg(e['wagon_max_abs_yaw_rad']):>28}")
+        if "wagon_track_jump_max_m" in e:
+            rows.append(f"  wagon's track jump per step      {um(e['wagon_track_jump_max_m']):>28}")
     return "\n".join(rows)
 
 

@@ -318,7 +318,8 @@ def braking_train(case, coupler_fmu, hosts, t_end=40.0):
 
 def vehicle_braking_train(case, coupler_fmu, section_fmu, hosts, seed=2, t_end=40.0):
     """The braking train on the vehicle host (scenarios/braking/vehicle_host.py): four
-    LocomotiveSection instances, the Wagon on the centre line, four couplers, and BrakeRamp
+    LocomotiveSection instances, the Wagon on the centre line (or, in the cases that say so, on
+    section 4's track probes), four couplers, and BrakeRamp
     driving the sections' brakeForce at the middle of each 1 ms step, as vehicle_host gives it."""
     train = Train(f"vehicle-braking-{case}", f"The paper's braking train (Fig. 6) on four LocomotiveSection.fmu, "
                   f"case {case}, track seed {seed}: the 20 000 t wagon, four couplers", t_end)
@@ -326,8 +327,18 @@ def vehicle_braking_train(case, coupler_fmu, section_fmu, hosts, seed=2, t_end=4
     sections = [vehicle_host.section_parameters(i, spacing, seed) for i in range(vehicle_host.N_SECTIONS)]
     for i, params in enumerate(sections):
         train.body(f"section{i + 1}", section_fmu, params)
-    train.body("wagon", hosts["Wagon"], braking.host_parameters(vehicle_host.N_SECTIONS, t_end, spacing,
-                                                                  irregularity_rms=0.0))
+    follow_track = vehicle_host.case_config(case).get("wagon") == "track"
+    wagon = train.body("wagon", hosts["Wagon"], {
+        **braking.host_parameters(vehicle_host.N_SECTIONS, t_end, spacing, irregularity_rms=0.0),
+        "trackFromInputs": int(follow_track)})
+    if follow_track:
+        # The wagon on the sections' track: section 4's probes under its axles (vehicle_host).
+        last = train.bodies[vehicle_host.N_SECTIONS - 1]
+        last.parameters.update(vehicle_host.WagonAxles(wagon).probe_offsets(spacing))
+        sections[-1] = last.parameters
+        for n in vehicle_host.WAGON_TRACK_POINTS:
+            for q in ("x", "y", "heading"):
+                train._connect(last, f"trackProbe{n}.{q}", wagon, f"track{n}.{q}")
     # The wagon is planar (z = 0): coupler 4's side b gets the sections' coupler height, the
     # last section's z at t = 0, as vehicle_host gives it.
     probe = cosim.Instance(section_fmu, "probe")

@@ -241,13 +241,22 @@ fn section_interface() -> String {
         ("outputs: the carbody (as the coupler's `a.*`, `b.*` inputs)", of(source::Causality::Output, &carbody)),
         (
             "outputs: wheelsets, wheels, stops, carbody",
-            of(source::Causality::Output, &|n| !carbody(n) && !n.starts_with("energy.")),
+            of(source::Causality::Output, &|n| {
+                !carbody(n) && !n.starts_with("energy.") && !n.starts_with("trackProbe")
+            }),
+        ),
+        (
+            "outputs: the track at the probes (world frame)",
+            of(source::Causality::Output, &|n| n.starts_with("trackProbe")),
         ),
         ("outputs: energy since the start", of(source::Causality::Output, &|n| n.starts_with("energy."))),
     ];
+    // Parameters grouped by their first name segment, numbered items (`trackProbe1.offset`) as one.
+    let group_of =
+        |name: &str| name.split('.').next().unwrap_or("").trim_end_matches(|c: char| c.is_ascii_digit()).to_string();
     let mut prefixes: Vec<String> = Vec::new();
     for v in vars.iter().filter(|v| v.causality == source::Causality::Parameter && v.kind == source::Type::Real) {
-        let prefix = v.name.split('.').next().unwrap_or("").to_string();
+        let prefix = group_of(&v.name);
         if !prefixes.contains(&prefix) {
             prefixes.push(prefix);
         }
@@ -257,8 +266,10 @@ fn section_interface() -> String {
         t.push_str(&format!("| {group} | {} | {units} |\n", code_list(&numbered(&names))));
     }
     for prefix in prefixes {
-        let (names, units) = of(source::Causality::Parameter, &|n| n.split('.').next() == Some(prefix.as_str()));
-        t.push_str(&format!("| parameters `{prefix}.*` | {} | {units} |\n", code_list(&numbered(&names))));
+        let (names, units) = of(source::Causality::Parameter, &|n| group_of(n) == prefix);
+        let numbered_item = names.first().map_or(false, |n| n.split('.').next() != Some(prefix.as_str()));
+        let label = if numbered_item { format!("{prefix}{{n}}") } else { prefix };
+        t.push_str(&format!("| parameters `{label}.*` | {} | {units} |\n", code_list(&numbered(&names))));
     }
     t.push_str("\n| choice | start | items (code: item) |\n|---|---|---|\n");
     for v in vars.iter().filter(|v| v.kind == source::Type::Enumeration) {

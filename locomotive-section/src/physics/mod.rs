@@ -75,6 +75,16 @@ impl EnergyAccount {
     }
 }
 
+/// The real track's centre line (design line plus alignment irregularity) at one probe, world
+/// frame (docs/vehicle-host.md §4.3).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrackProbe {
+    pub x_m: f64,
+    pub y_m: f64,
+    /// Heading of the centre line there (the design heading plus the alignment's slope).
+    pub heading_rad: f64,
+}
+
 /// Per wheel (wheelset 1–4 front to rear; L, R) and per wheelset outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SectionReport {
@@ -91,6 +101,8 @@ pub struct SectionReport {
     pub carbody_lateral_acceleration_m_s2: f64,
     pub speed_m_s: f64,
     pub energy: EnergyAccount,
+    /// At `SectionParameters::track_probe_offset_m` from the carbody reference point.
+    pub track_probe: [TrackProbe; 4],
 }
 
 /// Why a step was refused; the section is unchanged.
@@ -322,13 +334,41 @@ impl Section {
         }
     }
 
+    /// The carbody reference point's distance along the track.
+    fn reference_track_distance_m(&self) -> f64 {
+        let q = &self.state[0..6];
+        let r = self.model.reference_offset_m;
+        q[0] + q[4] * r[2] - q[5] * r[1]
+    }
+
+    /// The real track's centre line at the probes (docs/vehicle-host.md §4.3): at distance
+    /// s = s_ref + offset along the track, the design line's point and heading moved by the
+    /// alignment irregularity y(s) along the track frame's normal; the offset line's heading
+    /// is the design heading plus atan2(y', 1 − κ y).
+    pub fn track_probes(&self) -> [TrackProbe; 4] {
+        let s_ref = self.reference_track_distance_m();
+        let track = &self.model.track;
+        self.model.p.track_probe_offset_m.map(|offset| {
+            let s = s_ref + offset;
+            let tp = track.at(s);
+            let irr = self.model.irregularity.at(s);
+            let centre = track.world_xy(s);
+            let (sin_h, cos_h) = (libm::sin(tp.heading_rad), libm::cos(tp.heading_rad));
+            TrackProbe {
+                x_m: centre[0] - sin_h * irr.lateral_m,
+                y_m: centre[1] + cos_h * irr.lateral_m,
+                heading_rad: tp.heading_rad + libm::atan2(irr.lateral_slope, 1.0 - tp.curvature_per_m * irr.lateral_m),
+            }
+        })
+    }
+
     /// The carbody reference point in the world frame.
     pub fn carbody(&self) -> BodyMotion {
         let q = &self.state[0..6];
         let v = &self.state[DOFS..DOFS + 6];
         let r = self.model.reference_offset_m;
         // Displacement of the reference point in the track frame: u + θ × r.
-        let ux = q[0] + q[4] * r[2] - q[5] * r[1];
+        let ux = self.reference_track_distance_m();
         let uy = q[1] + q[5] * r[0] - q[3] * r[2];
         let uz = q[2] + q[3] * r[1] - q[4] * r[0];
         let vx = v[0] + v[4] * r[2] - v[5] * r[1];
@@ -378,6 +418,7 @@ impl Section {
             carbody_lateral_acceleration_m_s2: d.carbody_lateral_acceleration_m_s2,
             speed_m_s: self.state[DOFS],
             energy: self.energy_with(&d),
+            track_probe: self.track_probes(),
             ..SectionReport::default()
         };
         for j in 0..4 {

@@ -105,6 +105,9 @@ pub struct SectionParameters {
     pub initial_speed_m_s: f64,
     pub initial_wheelset_lateral_offset_m: f64,
     pub wheelsets: Wheelsets,
+    /// Where the track probes read the track (docs/vehicle-host.md §4.3): distances along the
+    /// track from the carbody reference point, + ahead.
+    pub track_probe_offset_m: [f64; 4],
 }
 
 impl Default for SectionParameters {
@@ -185,6 +188,7 @@ impl Default for SectionParameters {
             initial_speed_m_s: 20.0,
             initial_wheelset_lateral_offset_m: 0.0,
             wheelsets: Wheelsets::Free,
+            track_probe_offset_m: [0.0; 4],
         }
     }
 }
@@ -327,6 +331,9 @@ impl SectionParameters {
             self.initial_wheelset_lateral_offset_m.abs() < self.flangeway_clearance_m + self.flange_max_penetration_m,
             "must lie within the flangeway clearance plus the flange's valid penetration",
         )?;
+        for offset in self.track_probe_offset_m {
+            finite("track_probe_offset_m", offset)?;
+        }
         let l0 = self.contact_half_distance_m;
         check(
             "primary_half_spacing_m",

@@ -380,3 +380,58 @@ fn the_tabulated_irregularities_follow_the_spectral_sum_and_restore_identically(
         assert_eq!(copy.at(s), field.at(s));
     }
 }
+
+/// The probes read the rails the wheelsets run on: at the start each free wheelset sits on the
+/// alignment under it (§4.2), so a probe placed under wheelset j reads that wheelset's lateral
+/// position, and its heading is the alignment's slope there.
+#[test]
+fn track_probes_read_the_alignment_the_wheelsets_start_on() {
+    let base = SectionParameters {
+        initial_x_m: 123.4,
+        track_irregularity_amplitude: 1.0,
+        track_seed: 7,
+        ..SectionParameters::default()
+    };
+    let first = 3; // wheelset bodies 3..7
+    let probe = Section::new(base.clone()).unwrap();
+    let m = probe.model();
+    let offsets = [0, 1, 2, 3].map(|j| m.offset_x[first + j] - m.reference_offset_m[0]);
+    let s = Section::new(SectionParameters { track_probe_offset_m: offsets, ..base }).unwrap();
+    let r = s.report();
+    for (j, (p, offset)) in r.track_probe.iter().zip(offsets).enumerate() {
+        let at = s.model().irregularity.at(123.4 + offset);
+        assert!(at.lateral_m.abs() > 1e-4, "the alignment under wheelset {j} is {} m: not a test", at.lateral_m);
+        assert_eq!(p.x_m, 123.4 + offset);
+        assert!((p.y_m - r.wheelset_lateral_m[j]).abs() < 1e-12, "probe {:?}, wheelset {}", p, r.wheelset_lateral_m[j]);
+        assert!((p.heading_rad - at.lateral_slope.atan()).abs() < 1e-15);
+    }
+}
+
+/// On an ideal circular curve a probe lies on the circle of the curve's radius, heading along its
+/// tangent, wherever it is put.
+#[test]
+fn track_probes_lie_on_the_design_curve() {
+    let (radius, start, transition) = (400.0, 20.0, 60.0);
+    let p = SectionParameters {
+        track_curve_radius_m: radius,
+        track_cant_m: 0.1,
+        track_transition_length_m: transition,
+        track_curve_start_m: start,
+        initial_x_m: start + transition + 50.0,
+        track_probe_offset_m: [0.0, 30.0, -20.0, -49.0],
+        ..SectionParameters::default()
+    };
+    let s = Section::new(p.clone()).unwrap();
+    let probes = s.report().track_probe;
+    // The circle's centre from probe 1: a radius to the left of its heading.
+    let c =
+        [probes[0].x_m - radius * probes[0].heading_rad.sin(), probes[0].y_m + radius * probes[0].heading_rad.cos()];
+    for (k, probe) in probes.iter().enumerate() {
+        let (dx, dy) = (probe.x_m - c[0], probe.y_m - c[1]);
+        assert!(((dx * dx + dy * dy).sqrt() - radius).abs() < 1e-9, "probe {k}: {:?}", probe);
+        // The tangent is perpendicular to the radius.
+        assert!((dx * probe.heading_rad.cos() + dy * probe.heading_rad.sin()).abs() < 1e-9, "probe {k}");
+        let s_k = p.initial_x_m + p.track_probe_offset_m[k];
+        assert_eq!(probe.heading_rad, s.model().track.at(s_k).heading_rad);
+    }
+}

@@ -17,6 +17,18 @@ so the coupler's power Fx vx + Fy vy + Mz wz goes into the wagon's kinetic energ
 step, is output as guidanceImpulse, as the Carbody does for its rail guidance. The wagon has
 no lateral inertia (a 20 000 t train guided by the track).
 
+The track under the bogies is either the host's own planar irregularity (track.py, the default)
+or, with `trackFromInputs` = 1, the track another FMU gives through the inputs track1..4.x, .y,
+.heading: the world position and heading of the real centre line at four points, as a
+LocomotiveSection's trackProbe outputs with probes under this wagon's axles (docs/vehicle-host.md
+§4.3), so that the wagon stands on the rails of the section ahead. The track at an axle is then
+the line through the nearest point, y(s) = y_p + tan(heading_p) (s - x_p): inputs are held over
+a step, so the position at the step's end comes from the points the master gave before it
+(in the braking train section 4's after its own step); its error, y'' d^2 / 2 with d the axle's
+distance from the point (there the coupler's deflection since the start, below 0.1 m), shows
+as the jump of the track under the wagon from one step's points to the next, measured in
+scenarios/README.md.
+
 Input: the load of the coupler ahead (this body is that coupler's side b). An optional
 braking force (`brakingForce`, default 0: only the locomotives brake in the paper's dynamic
 braking) acts over the same ramp as the Carbody's.
@@ -29,6 +41,22 @@ import math
 
 from hostbase import INPUT, OUTPUT, PARAMETER, LongitudinalHost
 from track import declare_parameters, host_alignment, under_bogies
+
+
+class ProbedTrack:
+    """The track given as points (x, y, heading) of its centre line, world frame: `at(s)` is the
+    line through the point nearest s, as Alignment.at returns it, (y, dy/ds)."""
+
+    def __init__(self, points):
+        self.points = points
+
+    def at(self, s):
+        x, y, heading = min(self.points, key=lambda p: abs(p[0] - s))
+        slope = math.tan(heading)
+        return y + slope * (s - x), slope
+
+
+TRACK_POINTS = ("1", "2", "3", "4")
 
 
 class Wagon(LongitudinalHost):
@@ -47,6 +75,12 @@ class Wagon(LongitudinalHost):
         self.real("bogieHalfBase", P, 5.4, "bogie centre distance from the reference point [m]")
         self.real("axleHalfBase", P, 1.3, "axle distance from the bogie centre [m]")
         declare_parameters(self, P)
+        self.integer("trackFromInputs", 0, "1: the track under the bogies is given by the inputs track1..4.* "
+                     "(e.g. a LocomotiveSection's trackProbe outputs); 0: this host's own irregularity")
+        for n in TRACK_POINTS:
+            self.real(f"track{n}.x", INPUT, 0.0, f"track point {n}: world x of the centre line [m]")
+            self.real(f"track{n}.y", INPUT, 0.0, f"track point {n}: world y of the centre line [m]")
+            self.real(f"track{n}.heading", INPUT, 0.0, f"track point {n}: heading of the centre line [rad]")
         for comp, unit in (("Fx", "N"), ("Fy", "N"), ("Mz", "N m")):
             self.real(f"front.{comp}", INPUT, 0.0, f"front coupler load {comp} on this body [{unit}], world frame")
         self.real("x", OUTPUT, 0.0, "reference point x [m]")
@@ -69,10 +103,15 @@ class Wagon(LongitudinalHost):
 
     def _lateral(self, x):
         """(Y, Psi, dY/dx, dPsi/dx) at reference position x."""
-        if self._track is None:
+        if self.trackFromInputs:
+            d = self.__dict__
+            track = ProbedTrack([(d[f"track{n}_x"], d[f"track{n}_y"], d[f"track{n}_heading"]) for n in TRACK_POINTS])
+        elif self._track is None:
             return 0.0, 0.0, 0.0, 0.0
+        else:
+            track = self._track
         lb = self.bogieHalfBase
-        ys, ss = under_bogies(self._track, x, lb, self.axleHalfBase)
+        ys, ss = under_bogies(track, x, lb, self.axleHalfBase)
         psi = math.asin((ys[0] - ys[1]) / (2.0 * lb))
         return 0.5 * (ys[0] + ys[1]), psi, 0.5 * (ss[0] + ss[1]), (ss[0] - ss[1]) / (2.0 * lb * math.cos(psi))
 
