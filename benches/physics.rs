@@ -46,11 +46,15 @@ fn planar_states(travel: f64) -> Vec<(PlanarBody, PlanarBody)> {
         .map(|(i, x)| {
             let s = (i as f64 * 0.7).sin();
             let c = (i as f64 * 1.3).cos();
-            let a = PlanarBody { yaw: 0.01 * c, yaw_rate: 0.02 * s, vx: 1.0, ..Default::default() };
+            // Out of buff a fifth of the lateral offsets: the ThroughGear shoulder (the default)
+            // refuses rod angles beyond about 6 deg in draft (docs/model.md §3.4), and a slack
+            // state with the full offsets lengthens the rod into draft.
+            let lateral = if x < 0.005 { 0.2 } else { 1.0 };
+            let a = PlanarBody { yaw: 0.01 * c * lateral, yaw_rate: 0.02 * s, vx: 1.0, ..Default::default() };
             let b = PlanarBody {
                 x: -(C + L0) + x,
-                y: 0.05 * s,
-                yaw: 0.03 * s,
+                y: 0.05 * s * lateral,
+                yaw: 0.03 * s * lateral,
                 vx: 1.0 + 0.3 * c,
                 vy: 0.01 * s,
                 yaw_rate: -0.05 * c,

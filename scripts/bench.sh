@@ -139,11 +139,13 @@ rows.append(("4 fmpy ratio (median/median; per round)", pr["min"], b4["ratio_of_
 
 b5 = json.load(open(os.path.join(root, "target/bench/bench5.json")))
 s = b5["connection_steps_per_s"]
+# Benchmark 5's target, either law (docs/benchmarks.md, "Long trains through the FMI boundary").
+BENCH5_TARGET = 6e6
 rows.append(("5 long train connection-steps/s", s["min"] / 1e6, s["median"] / 1e6, s["max"] / 1e6, "M/s",
-             ">= 2", "met" if s["median"] >= 2e6 else "MISSED"))
+             f">= {BENCH5_TARGET / 1e6:g}", "met" if s["median"] >= BENCH5_TARGET else "MISSED"))
 s = json.load(open(os.path.join(root, "target/bench/bench5_friction.json")))["connection_steps_per_s"]
 rows.append(("5 long train connection-steps/s, Friction law", s["min"] / 1e6, s["median"] / 1e6, s["max"] / 1e6,
-             "M/s", "-", "-"))
+             "M/s", f">= {BENCH5_TARGET / 1e6:g}", "met" if s["median"] >= BENCH5_TARGET else "MISSED"))
 for key, label in (("heap_bytes_per_instance", "malloc heap per instance (host + FMU)"),
                    ("fmu_heap_bytes_per_instance", "  of which FMU side"),
                    ("rss_bytes_per_instance", "RSS growth per instance (first run)")):

@@ -425,35 +425,35 @@ impl Model for Coupler {
         crate::fmi3::lookup(vr).map(crate::fmi3::Variable::described)
     }
 
+    /// One pass over the values: the loads are computed (once) when the first output that
+    /// reads them comes, the connection built when the first value in effect does.
     fn get_reals(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<Outcome, Error> {
-        let (mut needs_loads, mut needs_build) = (false, false);
-        for &vr in vrs {
-            match REAL_BINDINGS[real(vr)? as usize] {
-                RealBinding::Loads(_) => needs_loads = true,
-                RealBinding::Effective { .. } => needs_build = true,
-                _ => {}
-            }
-        }
         let mut outcome = Outcome::Ok;
-        if needs_loads {
-            if let Err(e) = self.refresh_loads() {
-                outcome = self.before_initialization(e)?;
-            }
-        }
-        if needs_build {
-            self.connection()?;
-        }
-        // Computed once for all values (None: zero, before initialization).
-        let loads = self.loads.as_ref();
+        let (mut loads_refreshed, mut built) = (false, false);
         for (&vr, slot) in vrs.iter().zip(values.iter_mut()) {
             *slot = match REAL_BINDINGS[real(vr)? as usize] {
                 RealBinding::Input(k) => self.inputs[k],
-                RealBinding::Loads(k) => loads.map_or(0.0, |l| loads_output(k, l)),
+                RealBinding::Loads(k) => {
+                    if !loads_refreshed {
+                        loads_refreshed = true;
+                        if let Err(e) = self.refresh_loads() {
+                            outcome = self.before_initialization(e)?;
+                        }
+                    }
+                    // None: zero, before initialization.
+                    self.loads.as_ref().map_or(0.0, |l| loads_output(k, l))
+                }
                 RealBinding::State(k) => state_output(k, &self.state),
                 RealBinding::Parameter(p)
                 | RealBinding::Override { parameter: p, .. }
                 | RealBinding::System { parameter: p, .. } => self.parameters[p],
-                RealBinding::Effective { side, field } => self.effective[side][field],
+                RealBinding::Effective { side, field } => {
+                    if !built {
+                        built = true;
+                        self.connection()?;
+                    }
+                    self.effective[side][field]
+                }
             };
         }
         Ok(outcome)

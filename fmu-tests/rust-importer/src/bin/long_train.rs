@@ -222,7 +222,7 @@ fn main() {
     let host = col(&|r| r.host_heap_per_instance);
     let fmu_heap = col(&|r| r.heap_per_instance - r.host_heap_per_instance);
     println!(
-        "bench5 long train ({} connections, {} s at 1 ms, {}, {} runs, {}): connection-steps/s min {:.3} M  median {:.3} M  max {:.3} M  (target >= 2 M; wall clock median {:.3} M, thread CPU median {:.3} M)",
+        "bench5 long train ({} connections, {} s at 1 ms, {}, {} runs, {}): connection-steps/s min {:.3} M  median {:.3} M  max {:.3} M  (wall clock median {:.3} M, thread CPU median {:.3} M)",
         a.connections,
         a.seconds,
         a.law.name(),
