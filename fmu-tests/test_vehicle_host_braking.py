@@ -105,10 +105,9 @@ section.set({"initial.x": -20.0, "track.irregularityAmplitude": 1.0, "track.seed
              **vehicle_host.WagonAxles(wagon).probe_offsets(20.0)})
 section.enter_init()
 section.exit_init()
-names = [f"trackProbe{n}.{q}" for n in "1234" for q in ("x", "y", "heading")]
-probes = section.get(names)
+probes = section.get(vehicle_host.SECTION_PROBE_OUTPUTS)
 wagon.enter_init()
-wagon.slave.setReal(wagon.vrs([f"track{n}.{q}" for n in "1234" for q in ("x", "y", "heading")]), probes)
+wagon.slave.setReal(wagon.vrs(vehicle_host.WAGON_TRACK_INPUTS), probes)
 wagon.exit_init()
 lb, la = (float(wagon.variables[n].start) for n in ("bogieHalfBase", "axleHalfBase"))
 print(json.dumps({"probes": probes, "wagon": wagon.get(["x", "y", "yaw", "vx", "vy", "wz"]), "lb": lb, "la": la,

@@ -70,7 +70,11 @@ VEHICLE_CASES = {"DFC_E100": {"system": "DFC_E100"}, "QKX100_13A": {"system": "Q
 DEFAULT_CASES = tuple(VEHICLE_CASES)
 # Cases whose onset is also measured on the slow ramp (the variant's 13A never angles).
 SLOW_RAMP_CASES = ("DFC_E100", "QKX100_13A")
+# Section 4's probes under the wagon's axles, front to rear, and the Wagon's track inputs they
+# drive (hosts/wagon.py), value by value.
 WAGON_TRACK_POINTS = ("1", "2", "3", "4")
+SECTION_PROBE_OUTPUTS = [f"trackProbe{n}.{q}" for n in WAGON_TRACK_POINTS for q in ("x", "y", "heading")]
+WAGON_TRACK_INPUTS = [f"track{n}.{q}" for n in WAGON_TRACK_POINTS for q in ("x", "y", "heading")]
 
 
 def brake_force(t, ramp_s=PAPER_RAMP_S):
@@ -159,9 +163,8 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
         s.enter_init()
         s.exit_init()
         sections.append(s)
-    probe_vr = sections[last].vrs([f"trackProbe{n}.{q}" for n in WAGON_TRACK_POINTS for q in ("x", "y", "heading")])
-    w_in = wagon.vrs(WAGON_LOADS + ([f"track{n}.{q}" for n in WAGON_TRACK_POINTS for q in ("x", "y", "heading")]
-                                    if follow_track else []))
+    probe_vr = sections[last].vrs(SECTION_PROBE_OUTPUTS)
+    w_in = wagon.vrs(WAGON_LOADS + (WAGON_TRACK_INPUTS if follow_track else []))
 
     def wagon_inputs(loads):
         return list(loads) + (list(sections[last].slave.getReal(probe_vr)) if follow_track else [])

@@ -336,9 +336,8 @@ def vehicle_braking_train(case, coupler_fmu, section_fmu, hosts, seed=2, t_end=4
         last = train.bodies[vehicle_host.N_SECTIONS - 1]
         last.parameters.update(vehicle_host.WagonAxles(wagon).probe_offsets(spacing))
         sections[-1] = last.parameters
-        for n in vehicle_host.WAGON_TRACK_POINTS:
-            for q in ("x", "y", "heading"):
-                train._connect(last, f"trackProbe{n}.{q}", wagon, f"track{n}.{q}")
+        for probe, track in zip(vehicle_host.SECTION_PROBE_OUTPUTS, vehicle_host.WAGON_TRACK_INPUTS):
+            train._connect(last, probe, wagon, track)
     # The wagon is planar (z = 0): coupler 4's side b gets the sections' coupler height, the
     # last section's z at t = 0, as vehicle_host gives it.
     probe = cosim.Instance(section_fmu, "probe")
