@@ -67,7 +67,6 @@ THRESHOLDS_DEG = (0.5, 1.0)
 # variant with the paper's ramp only.
 VEHICLE_CASES = {"DFC_E100": {"system": "DFC_E100"}, "QKX100_13A": {"system": "QKX100_13A"},
                  "QKX100_13A_wagon_on_track": {"system": "QKX100_13A", "wagon": "track"}}
-DEFAULT_CASES = tuple(VEHICLE_CASES)
 # Cases whose onset is also measured on the slow ramp (the variant's 13A never angles).
 SLOW_RAMP_CASES = ("DFC_E100", "QKX100_13A")
 # Section 4's probes under the wagon's axles, front to rear, and the Wagon's track inputs they
@@ -91,12 +90,32 @@ def section_parameters(i, spacing, seed, irregularity=1.0, section_params=None):
             "track.seed": float(seed), "wheel.adhesion": ADHESION, **(section_params or {})}
 
 
+def wagon_on_track(case):
+    """Whether the case's wagon follows the sections' track (VEHICLE_CASES' `"wagon": "track"`)."""
+    return case_config(case).get("wagon") == "track"
+
+
+def wagon_parameters(case, t_end, spacing):
+    """The Wagon's parameters: one spacing behind section 4, on the centre line (its own planar
+    track off) or on the track of its inputs (module docstring)."""
+    return {**reduced.host_parameters(N_SECTIONS, t_end, spacing, irregularity_rms=0.0),
+            "trackFromInputs": int(wagon_on_track(case))}
+
+
 class WagonAxles:
     """The wagon's axles at +/-bogieHalfBase +/-axleHalfBase from its reference point (the
     Wagon's parameters as the master leaves them: `wagon` an Instance or an SSP component)."""
 
     def __init__(self, wagon):
         self.lb, self.la = (float(wagon.variables[n].start) for n in ("bogieHalfBase", "axleHalfBase"))
+        # The host's own code for the master's check (hosts/ is not a package).
+        hosts = str(HERE / "hosts")
+        if hosts not in sys.path:
+            sys.path.insert(0, hosts)
+        from track import under_bogies
+        from wagon import ProbedTrack
+
+        self._under_bogies, self._probed_track = under_bogies, ProbedTrack
 
     def probe_offsets(self, spacing):
         """Section 4's probe offsets under the axles at the start, front to rear: the wagon's
@@ -107,12 +126,8 @@ class WagonAxles:
     def lateral(self, x, points):
         """The wagon's y at x on the track of the points (x, y, heading flattened), as the
         Wagon host computes it (hosts/wagon.py): the master's check of the jump per step."""
-        sys.path.insert(0, str(HERE / "hosts"))
-        from track import under_bogies
-        from wagon import ProbedTrack
-
-        track = ProbedTrack([tuple(points[3 * i:3 * i + 3]) for i in range(len(points) // 3)])
-        ys, _ = under_bogies(track, x, self.lb, self.la)
+        track = self._probed_track([tuple(points[3 * i:3 * i + 3]) for i in range(len(points) // 3)])
+        ys, _ = self._under_bogies(track, x, self.lb, self.la)
         return 0.5 * (ys[0] + ys[1])
 
 
@@ -147,11 +162,8 @@ def simulate(case="DFC_E100", seed=2, t_end=None, step=1e-3, irregularity=1.0, c
 
     wagon = cosim.Instance(host_dir / "Wagon.fmu", "wagon")
     wagon.setup(0.0)
-    # Its planar track model is not the sections': on the centre line, or on the track of
-    # section 4's probes (module docstring).
-    follow_track = cfg.get("wagon") == "track"
-    wagon.set({**reduced.host_parameters(N_SECTIONS, t_end, spacing, irregularity_rms=0.0),
-               "trackFromInputs": int(follow_track)})
+    follow_track = wagon_on_track(case)
+    wagon.set(wagon_parameters(case, t_end, spacing))
     sections = []
     for i in range(N_SECTIONS):
         s = cosim.Instance(section_fmu, f"section{i + 1}")
@@ -357,7 +369,7 @@ def _job(kwargs):
         raise RuntimeError(f"{kwargs}: {type(e).__name__}: {e}") from None
 
 
-def distribution(cases=DEFAULT_CASES, seeds=range(1, 11), workers=2, slow_ramp=True, **kwargs):
+def distribution(cases=tuple(VEHICLE_CASES), seeds=range(1, 11), workers=2, slow_ramp=True, **kwargs):
     """Every case over the seeds with the paper's ramp, and (slow_ramp) those of
     SLOW_RAMP_CASES with SLOW_RAMP_S up to the onset; returns (the `vehicle_host` summary, the
     runs). A run that fails (a Discard) keeps its reason in its record and counts in no
@@ -398,7 +410,7 @@ def distribution(cases=DEFAULT_CASES, seeds=range(1, 11), workers=2, slow_ramp=T
         }
         for q in RUN_QUANTITIES:
             entry[q] = _stats(r[q] for r in paper)
-        if case_config(c).get("wagon") == "track":
+        if wagon_on_track(c):
             entry["wagon_track_jump_max_m"] = _stats(r["wagon_track_jump_max_m"] for r in paper)
         summary[c] = entry
     return summary, runs

@@ -327,15 +327,11 @@ def vehicle_braking_train(case, coupler_fmu, section_fmu, hosts, seed=2, t_end=4
     sections = [vehicle_host.section_parameters(i, spacing, seed) for i in range(vehicle_host.N_SECTIONS)]
     for i, params in enumerate(sections):
         train.body(f"section{i + 1}", section_fmu, params)
-    follow_track = vehicle_host.case_config(case).get("wagon") == "track"
-    wagon = train.body("wagon", hosts["Wagon"], {
-        **braking.host_parameters(vehicle_host.N_SECTIONS, t_end, spacing, irregularity_rms=0.0),
-        "trackFromInputs": int(follow_track)})
-    if follow_track:
+    wagon = train.body("wagon", hosts["Wagon"], vehicle_host.wagon_parameters(case, t_end, spacing))
+    if vehicle_host.wagon_on_track(case):
         # The wagon on the sections' track: section 4's probes under its axles (vehicle_host).
         last = train.bodies[vehicle_host.N_SECTIONS - 1]
         last.parameters.update(vehicle_host.WagonAxles(wagon).probe_offsets(spacing))
-        sections[-1] = last.parameters
         for probe, track in zip(vehicle_host.SECTION_PROBE_OUTPUTS, vehicle_host.WAGON_TRACK_INPUTS):
             train._connect(last, probe, wagon, track)
     # The wagon is planar (z = 0): coupler 4's side b gets the sections' coupler height, the
