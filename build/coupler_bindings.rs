@@ -95,12 +95,14 @@ pub fn bindings(vars: &[Var]) -> String {
     }
     writeln!(r, "        _ => unreachable!(\"loads output {{}}\", k),\n    }}\n}}").unwrap();
     // Straight-line and branch-free: the check of every evaluation (a loop over
-    // `loads_output` dispatches per output).
-    let finite: Vec<String> = loads.iter().map(|f| format!("l.{f}.is_finite()")).collect();
+    // `loads_output` dispatches per output). x * 0 is +-0 for finite x and NaN otherwise, so
+    // the sum is 0 exactly when every output is finite; summed as a balanced tree, so that
+    // the additions do not wait on each other.
+    let zeroed: Vec<String> = loads.iter().map(|f| format!("l.{f} * 0.0")).collect();
     writeln!(
         r,
-        "/// Every output in the loads finite.\n#[inline]\npub fn loads_outputs_finite(l: &Loads) -> bool {{\n    {}\n}}",
-        finite.join("\n        & ")
+        "/// Every output in the loads finite.\n#[inline]\npub fn loads_outputs_finite(l: &Loads) -> bool {{\n    {} == 0.0\n}}",
+        balanced_sum(&zeroed)
     )
     .unwrap();
     writeln!(r, "/// An output in the committed state.\n#[inline]\npub fn state_output(k: usize, s: &ConnectionState) -> f64 {{\n    match k {{").unwrap();
@@ -130,4 +132,16 @@ pub fn bindings(vars: &[Var]) -> String {
     }
     writeln!(r, "        _ => unreachable!(\"system field {{}}\", field),\n    }}\n}}").unwrap();
     r
+}
+
+/// The terms added as a balanced tree: `((a + b) + (c + d))`.
+fn balanced_sum(terms: &[String]) -> String {
+    match terms {
+        [] => "0.0".to_string(),
+        [t] => t.clone(),
+        _ => {
+            let (left, right) = terms.split_at(terms.len() / 2);
+            format!("({} + {})", balanced_sum(left), balanced_sum(right))
+        }
+    }
 }

@@ -91,30 +91,40 @@ fn finite_outputs(loads: &Loads, what: &str) -> Result<(), Error> {
 }
 
 /// Everything an instance's model holds. Clone = an FMU state.
+///
+/// In declaration order (`repr(C)`): first what every step reads or writes (the inputs, the
+/// loads, the state, the flags, the connection), adjacent, then what only set-up reads: a
+/// master stepping many instances finds them in no cache, and each cache line a step touches
+/// costs a trip to memory (docs/benchmarks.md, "cache lines per connection-step").
 #[derive(Clone, Debug)]
+#[repr(C)]
 pub struct Coupler {
+    inputs: Inputs,
+    /// The loads for the inputs now set if `loads_current` (kept in place: a step reads
+    /// them, and a master stepping many instances would pay for each copy).
+    loads: Loads,
+    /// False: inputs or state changed since `loads` was computed.
+    loads_current: bool,
+    state: ConnectionState,
+    /// Some input rate is not zero (the step extrapolates).
+    moving: bool,
+    /// Friction states are referenced to the angles at the end of initialization, or at the
+    /// first step if the inputs at its end were impossible (then still provisional).
+    initialized: bool,
+    /// Built when initialization starts; rebuilt if a parameter changes during it.
+    connection: Option<Connection>,
+    /// First time derivatives of the inputs, as the master set them (a zero stored as +0, so
+    /// that all are +0 whenever `moving` is false).
+    input_rates: Inputs,
     /// The built-in presets as read from resources/presets at instantiation, in the order
     /// of `SystemKind::ALL`.
     presets: Vec<Preset>,
-    inputs: Inputs,
-    /// First time derivatives of the inputs, as the master set them.
-    input_rates: Inputs,
-    /// Some input rate is not zero (the step extrapolates).
-    moving: bool,
     /// The settable Real parameters, by parameter index.
     parameters: [f64; N_PARAMETERS],
     /// The values in effect of the system fields of each side (set by `build`).
     effective: [[f64; N_SYSTEM_FIELDS]; 2],
     integers: [i32; Integer::COUNT],
     strings: [String; Str::COUNT],
-    /// Built when initialization starts; rebuilt if a parameter changes during it.
-    connection: Option<Connection>,
-    state: ConnectionState,
-    /// Friction states are referenced to the angles at the end of initialization, or at the
-    /// first step if the inputs at its end were impossible (then still provisional).
-    initialized: bool,
-    /// Loads for the inputs now set (None: inputs or state changed since).
-    loads: Option<Loads>,
     /// User system files as read (path, text): an FMU state carries them, so a restored or
     /// deserialized state does not depend on the file still being there.
     system_files: [Option<(String, String)>; 2],
@@ -239,7 +249,7 @@ impl Coupler {
         params.kinematics = chosen(self.integers[Integer::CouplerKinematics as usize], Kinematics::from_code);
         apply_parameters(&self.parameters, &mut params);
         self.connection = Some(Connection::new(params).map_err(|e| Error::Configuration(e.0))?);
-        self.loads = None;
+        self.loads_current = false;
         Ok(())
     }
 
@@ -252,7 +262,7 @@ impl Coupler {
 
     /// Computes the loads for the inputs now set unless cached.
     fn refresh_loads(&mut self) -> Result<(), Error> {
-        if self.loads.is_some() {
+        if self.loads_current {
             return Ok(());
         }
         let (a, b) = bodies(&self.inputs);
@@ -262,15 +272,9 @@ impl Coupler {
             // During initialization the friction pairs are released at the current angles.
             self.state = connection.initial_state(&a, &b).map_err(geometry)?;
         }
-        // Matched, not mapped: `map_err` and `?` would each copy the loads.
-        let loads = match connection.loads(&self.state, &a, &b) {
-            Ok(loads) => self.loads.insert(loads),
-            Err(e) => return Err(geometry(e)),
-        };
-        if let Err(e) = finite_outputs(loads, "") {
-            self.loads = None;
-            return Err(e);
-        }
+        connection.loads_into(&self.state, &a, &b, &mut self.loads).map_err(geometry)?;
+        finite_outputs(&self.loads, "")?;
+        self.loads_current = true;
         Ok(())
     }
 
@@ -321,7 +325,7 @@ impl Coupler {
     }
 
     fn parameters_changed(&mut self, phase: Phase) -> Result<(), Error> {
-        self.loads = None;
+        self.loads_current = false;
         match phase {
             // Built (and checked) at initialization.
             Phase::Instantiated => {
@@ -341,7 +345,7 @@ impl Coupler {
         }
         if self.inputs[k] != value {
             self.inputs[k] = value;
-            self.loads = None;
+            self.loads_current = false;
         }
         Ok(())
     }
@@ -408,7 +412,8 @@ impl Model for Coupler {
             connection: None,
             state: ConnectionState::default(),
             initialized: false,
-            loads: None,
+            loads: Loads::zero(),
+            loads_current: false,
             system_files: [None, None],
         };
         // The defaults must make a connection; the values in effect are known from the start.
@@ -440,8 +445,12 @@ impl Model for Coupler {
                             outcome = self.before_initialization(e)?;
                         }
                     }
-                    // None: zero, before initialization.
-                    self.loads.as_ref().map_or(0.0, |l| loads_output(k, l))
+                    // Not current: zero, before initialization.
+                    if self.loads_current {
+                        loads_output(k, &self.loads)
+                    } else {
+                        0.0
+                    }
                 }
                 RealBinding::State(k) => state_output(k, &self.state),
                 RealBinding::Parameter(p)
@@ -468,21 +477,23 @@ impl Model for Coupler {
 
     /// In one pass: each input's rate is cleared where it is set, and whether any rate is left
     /// is found once at the end (what `set_input_derivatives` of a zero rate per input does).
+    /// Held inputs (no rate set) leave the rates untouched: they are all +0 already.
     fn set_reals_held(&mut self, vrs: &[u32], values: &[f64], phase: Phase) -> Result<(), Error> {
-        let mut cleared = false;
+        let moving = self.moving;
         let result = vrs.iter().zip(values).try_for_each(|(&vr, &v)| {
             let var = real(vr)?;
             match REAL_BINDINGS[var as usize] {
                 RealBinding::Input(k) => {
                     self.set_input(var, k, v)?;
-                    cleared |= self.input_rates[k] != 0.0;
-                    self.input_rates[k] = 0.0;
+                    if moving {
+                        self.input_rates[k] = 0.0;
+                    }
                     Ok(())
                 }
                 _ => self.set_real(var, v, phase),
             }
         });
-        if cleared {
+        if moving {
             self.moving = self.input_rates.iter().any(|&d| d != 0.0);
         }
         result
@@ -531,7 +542,7 @@ impl Model for Coupler {
     /// initialization). Impossible inputs leave the state uncommitted until the first step.
     fn exit_initialization(&mut self) -> Result<Outcome, Error> {
         let (a, b) = bodies(&self.inputs);
-        self.loads = None;
+        self.loads_current = false;
         match self.connection()?.initial_state(&a, &b) {
             Ok(state) => {
                 self.state = state;
@@ -549,10 +560,10 @@ impl Model for Coupler {
         #[cfg(feature = "fault-injection")]
         fault_injection::panic_if_armed();
         self.refresh_loads()?;
-        let (connection, loads) = (self.connection.as_ref().expect("built"), self.loads.as_ref().expect("computed"));
+        let (connection, loads) = (self.connection.as_ref().expect("built"), &self.loads);
         let rates = if self.moving { Some(&self.input_rates) } else { None };
         if step::step(connection, &mut self.state, loads, &mut self.inputs, rates, h).map_err(geometry)? {
-            self.loads = None;
+            self.loads_current = false;
         }
         // A state left provisional by the end of initialization is committed by this step.
         self.initialized = true;
@@ -604,7 +615,8 @@ impl Model for Coupler {
             if !value.is_finite() {
                 return Err(Error::Refused(format!("`{name}`: derivative {value} refused: must be finite")));
             }
-            self.input_rates[k] = value;
+            // + 0.0: a rate of -0 is stored as +0 (held inputs' rates are +0, `input_rates`).
+            self.input_rates[k] = value + 0.0;
             // Zero rates everywhere: the step holds the inputs instead of extrapolating.
             self.moving = value != 0.0 || (self.moving && self.input_rates.iter().any(|&d| d != 0.0));
         }
@@ -632,7 +644,7 @@ impl Model for Coupler {
             *slot = match REAL_BINDINGS[var as usize] {
                 RealBinding::State(k) => {
                     self.refresh_loads()?;
-                    state_output_rate(k, self.loads.as_ref().expect("computed"))
+                    state_output_rate(k, &self.loads)
                 }
                 RealBinding::Loads(k) => {
                     if tangent.is_none() {
@@ -691,6 +703,8 @@ impl Model for Coupler {
         for (k, v) in m.inputs.iter_mut().chain(m.input_rates.iter_mut()).enumerate() {
             *v = r.finite(INPUTS[k % N_INPUTS].info().name).map_err(bad)?;
         }
+        // A rate of -0 as +0, as `set_input_derivatives` stores it.
+        m.input_rates.iter_mut().for_each(|d| *d += 0.0);
         count(r, N_PARAMETERS, "Real parameters")?;
         for (k, v) in m.parameters.iter_mut().enumerate() {
             *v = r.f64().map_err(bad)?;
@@ -722,7 +736,7 @@ impl Model for Coupler {
         m.moving = m.input_rates.iter().any(|&d| d != 0.0);
         m.initialized = r.bool().map_err(bad)?;
         let built = r.bool().map_err(bad)?;
-        m.loads = None;
+        m.loads_current = false;
         m.connection = None;
         if built {
             m.build()?;
@@ -829,7 +843,7 @@ mod tests {
             (&[ax, force, bx], &[-0.4, 1.0, -17.9]),
             (&[bx, ax], &[-17.9, f64::NAN]),
         ];
-        for rates in [[0.0, 0.0, 0.0], [0.5, 0.0, 0.0], [0.5, -0.2, 0.1]] {
+        for rates in [[0.0, 0.0, 0.0], [-0.0, 0.0, -0.0], [0.5, 0.0, 0.0], [0.5, -0.2, 0.1]] {
             for (vrs, values) in cases {
                 let (mut one_pass, mut each) = (start.clone(), start.clone());
                 for m in [&mut one_pass, &mut each] {
@@ -841,7 +855,7 @@ mod tests {
                 assert_eq!(one_pass.inputs.map(f64::to_bits), each.inputs.map(f64::to_bits));
                 assert_eq!(one_pass.input_rates.map(f64::to_bits), each.input_rates.map(f64::to_bits));
                 assert_eq!(one_pass.moving, each.moving);
-                assert_eq!(one_pass.loads.is_some(), each.loads.is_some());
+                assert_eq!(one_pass.loads_current, each.loads_current);
             }
         }
     }

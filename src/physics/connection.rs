@@ -315,13 +315,20 @@ impl Connection {
     /// algebra, the same bits (§4.4).
     #[inline(always)]
     fn rod_of_states(&self, a: &BodyState, b: &BodyState) -> Rod {
+        self.with_rod_of_states(a, b, |rod| *rod)
+    }
+
+    /// `f` of `rod_of_states`, the rod not copied out of whichever path built it (a copy is
+    /// 36 numbers, the longitudinal path's whole cost is a few more).
+    #[inline(always)]
+    fn with_rod_of_states<R>(&self, a: &BodyState, b: &BodyState, f: impl FnOnce(&Rod) -> R) -> R {
         let followers = match self.params.kinematics {
             Kinematics::FixedPivots => None,
             Kinematics::Followers => Some((self.gear.half_gap_m(), &self.gear)),
         };
-        match rod_longitudinal([a, b], self.pivots(), self.params.length_m, followers) {
-            Some(rod) => rod,
-            None => self.rod_unchecked([a, b]),
+        match &rod_longitudinal([a, b], self.pivots(), self.params.length_m, followers) {
+            Some(rod) => f(rod),
+            None => f(&self.rod_unchecked([a, b])),
         }
     }
 
@@ -370,9 +377,11 @@ impl Connection {
         // In draft the gears' compression is the rod's; once the bumps would carry it past the
         // slack into buff the force would jump from draft to buff (§3.1): refused.
         let g = self.gear.half_gap_m();
-        let bump_m: f64 = (0..2).map(|i| self.params.sides[i].system.angling.bump_m(rod.angle_rad[i], 0.0).0).sum();
-        if rod.compression_m < -g && rod.compression_m + bump_m > g {
-            return Err(GeometryError::ShoulderInDraft { bump_m, compression_m: rod.compression_m, half_gap_m: g });
+        if rod.compression_m < -g {
+            let bump_m: f64 = (0..2).map(|i| self.params.sides[i].system.angling.bump_m(rod.angle_rad[i], 0.0).0).sum();
+            if rod.compression_m + bump_m > g {
+                return Err(GeometryError::ShoulderInDraft { bump_m, compression_m: rod.compression_m, half_gap_m: g });
+            }
         }
         Ok(())
     }
@@ -453,9 +462,27 @@ impl Connection {
     #[inline(always)]
     pub fn loads(&self, state: &ConnectionState, a: &BodyState, b: &BodyState) -> Result<Loads, GeometryError> {
         // The rod checked where it was built (`rod()` would copy it into its result).
-        let rod = self.rod_of_states(a, b);
-        self.check(&rod)?;
-        Ok(self.loads_on_rod(state, &rod))
+        self.with_rod_of_states(a, b, |rod| {
+            self.check(rod)?;
+            Ok(self.loads_on_rod(state, rod))
+        })
+    }
+
+    /// `loads`, written into `out` (a caller that keeps the loads saves the copy of 42
+    /// numbers); on an error `out` is unchanged.
+    #[inline(always)]
+    pub fn loads_into(
+        &self,
+        state: &ConnectionState,
+        a: &BodyState,
+        b: &BodyState,
+        out: &mut Loads,
+    ) -> Result<(), GeometryError> {
+        self.with_rod_of_states(a, b, |rod| {
+            self.check(rod)?;
+            *out = self.loads_on_rod(state, rod);
+            Ok(())
+        })
     }
 
     /// The loads and their directional derivative along the input direction (da, db): the

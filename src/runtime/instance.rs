@@ -62,17 +62,24 @@ impl StateSet {
 const TIME_TOLERANCE: f64 = 1e-9;
 
 /// What evolves, by value: an FMU state (the skin's get-FMU-state call) is a copy of it.
+/// In declaration order (`repr(C)`): what every call reads, then the model, so that a call
+/// begins on the cache lines the model's own hot fields continue (`Instance`).
 #[derive(Clone, Debug)]
+#[repr(C)]
 pub struct Snapshot<M> {
     state: State,
-    time: f64,
-    start_time: f64,
-    stop_time: Option<f64>,
     last_step_status: Status,
+    time: f64,
+    stop_time: Option<f64>,
+    start_time: f64,
     model: M,
 }
 
-/// One FMU instance over a model.
+/// One FMU instance over a model. In declaration order (`repr(C)`): the logger's flags and
+/// the state every call checks, the time, then the model's fields, adjacent; a master
+/// stepping a thousand instances finds few of them in cache (docs/benchmarks.md, "cache
+/// lines per connection-step").
+#[repr(C)]
 pub struct Instance<M: Model> {
     logger: Logger,
     state_names: StateNames,
