@@ -5,10 +5,34 @@
 //! combination of two gears adds travel at equal force, which is again piecewise linear.
 
 use super::dual::Scalar;
+use std::sync::{Arc, Mutex, PoisonError, Weak};
 
 /// A continuous, strictly increasing piecewise-linear function F(s) for s >= 0.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Curve {
+///
+/// Immutable, and shared: curves built with the same bits share one `CurveData` (see
+/// `Curve::shared`), so that a train of connections with the same gears reads one copy of
+/// each table, which stays in cache, instead of one per connection (docs/benchmarks.md,
+/// "cache lines per connection-step"). A clone is a reference.
+#[derive(Clone, Debug)]
+pub struct Curve(Arc<CurveData>);
+
+impl std::ops::Deref for Curve {
+    type Target = CurveData;
+
+    fn deref(&self) -> &CurveData {
+        &self.0
+    }
+}
+
+impl PartialEq for Curve {
+    fn eq(&self, other: &Curve) -> bool {
+        Arc::ptr_eq(&self.0, &other.0) || *self.0 == *other.0
+    }
+}
+
+/// What a curve holds.
+#[derive(Debug, PartialEq)]
+pub struct CurveData {
     /// Breakpoints s_k (strictly increasing, s_0 = 0).
     s: Vec<f64>,
     /// Values F_k at the breakpoints (strictly increasing).
@@ -21,6 +45,18 @@ pub struct Curve {
     grid: Option<Box<Grid>>,
     /// The same over F, for `inverse` (F is strictly increasing too).
     inverse_grid: Option<Box<Grid>>,
+}
+
+impl CurveData {
+    /// Bit for bit the same (== would merge -0 and +0; the grids follow from s and F).
+    fn same_bits(&self, other: &CurveData) -> bool {
+        let bits =
+            |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        self.tail_slope.to_bits() == other.tail_slope.to_bits()
+            && bits(&self.s, &other.s)
+            && bits(&self.f, &other.f)
+            && bits(&self.area, &other.area)
+    }
 }
 
 /// Curves with fewer breakpoints are searched without a grid (a binary search over up to 128
@@ -109,7 +145,22 @@ impl Curve {
             area.push(area[k - 1] + 0.5 * (f[k - 1] + f[k]) * (s[k] - s[k - 1]));
         }
         let (grid, inverse_grid) = (Grid::new(&s), Grid::new(&f));
-        Curve { s, f, tail_slope, area, grid, inverse_grid }
+        Curve::shared(CurveData { s, f, tail_slope, area, grid, inverse_grid })
+    }
+
+    /// The live curve with the same bits as `data` if there is one, else a new one. The
+    /// table holds weak references: a curve no connection uses any more is freed.
+    fn shared(data: CurveData) -> Curve {
+        static LIVE: Mutex<Vec<Weak<CurveData>>> = Mutex::new(Vec::new());
+        // The table is only ever pushed to and pruned: a panic elsewhere leaves it usable.
+        let mut live = LIVE.lock().unwrap_or_else(PoisonError::into_inner);
+        live.retain(|weak| weak.strong_count() > 0);
+        if let Some(found) = live.iter().filter_map(Weak::upgrade).find(|c| c.same_bits(&data)) {
+            return Curve(found);
+        }
+        let curve = Arc::new(data);
+        live.push(Arc::downgrade(&curve));
+        Curve(curve)
     }
 
     /// The straight line F = k s through the origin.
@@ -399,6 +450,22 @@ impl Curve {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Curves of the same bits share one copy (numbers no other test uses, so that no other
+    /// curve holds it); -0 and +0 are not the same bits; the copy is freed with its last curve.
+    #[test]
+    fn curves_with_the_same_bits_share_one_copy() {
+        let build = |f0: f64| Curve::new(vec![0.0, 0.125, 2.375], vec![f0, 3.0625, 4.8125], 7.4375);
+        let (a, b, c) = (build(0.0), build(0.0), build(-0.0));
+        assert!(Arc::ptr_eq(&a.0, &b.0));
+        assert!(!Arc::ptr_eq(&a.0, &c.0), "-0 is kept apart");
+        assert_eq!(a, c, "equal as values");
+        assert_eq!(a.eval(1.0).to_bits(), c.eval(1.0).to_bits());
+        let copy = Arc::downgrade(&a.0);
+        drop((a, b));
+        assert!(copy.upgrade().is_none(), "freed with the last curve holding it");
+        assert!(!Arc::ptr_eq(&c.0, &build(0.0).0), "rebuilt after it was freed");
+    }
 
     fn sample() -> Curve {
         Curve::new(vec![0.0, 1.0, 3.0], vec![10.0, 20.0, 60.0], 5.0)
