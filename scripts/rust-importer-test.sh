@@ -20,4 +20,6 @@ if [ "${REBUILD_FMU:-0}" = 1 ] || [ ! -f target/fmu/CouplerDraftGear.fmu ] || [ 
 fi
 
 cd fmu-tests/rust-importer
+# Its own lints too (warnings are errors, as for the main crate).
+cargo clippy --all-targets -- -D warnings
 cargo test --tests "$@"

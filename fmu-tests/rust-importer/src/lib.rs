@@ -4,6 +4,8 @@
 //!
 //! Used by the tests in `tests/` (which compare against the physics core in-process) and by
 //! the benchmark binaries in `src/bin/` (benchmarks 3 and 5, docs/benchmarks.md).
+// `!(x <= bound)`, as in the main crate: a NaN fails the check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use fmi::fmi2::import::Fmi2Import;
 use fmi::traits::FmiImport;

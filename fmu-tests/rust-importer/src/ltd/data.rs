@@ -180,7 +180,7 @@ impl TrainSpec {
         }
         // Position of the front vehicle within its run of wagons (0-based).
         let run_start = self.vehicles[..n].iter().rposition(|v| v.kind.is_locomotive()).map_or(0, |i| i + 1);
-        (n - 1 - run_start) % 2 == 0
+        (n - 1 - run_start).is_multiple_of(2)
     }
 }
 

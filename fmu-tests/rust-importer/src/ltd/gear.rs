@@ -21,7 +21,7 @@ fn isotonic(y: &[f64]) -> Vec<f64> {
             blocks.push(((m1 * n1 as f64 + m2 * n2 as f64) / (n1 + n2) as f64, n1 + n2));
         }
     }
-    blocks.iter().flat_map(|&(m, n)| std::iter::repeat(m).take(n)).collect()
+    blocks.iter().flat_map(|&(m, n)| std::iter::repeat_n(m, n)).collect()
 }
 
 fn strictly_increasing(y: &mut [f64]) {
